@@ -1,0 +1,3 @@
+from fabkit.cli import main
+
+main()
