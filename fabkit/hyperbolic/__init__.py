@@ -1,1 +1,32 @@
+"""Geometry of the hyperbolic plane (and of the flat plane and the unit sphere).
 
+* :mod:`~fabkit.hyperbolic.models`: Poincaré disk, half-plane, Klein disk,
+  hyperboloid; exact distances and conversions;
+* :mod:`~fabkit.hyperbolic.distance`: :func:`distance` over the mesh model
+  names, and the quotient distance for periodic surfaces.
+"""
+
+from fabkit.hyperbolic.distance import (
+    MODEL_CURVATURE,
+    distance,
+    euclidean_distance,
+    quotient_distance,
+    sphere_stereographic_distance,
+)
+from fabkit.hyperbolic.models import (
+    as_complex,
+    halfplane_distance,
+    halfplane_to_hyperboloid,
+    halfplane_to_poincare,
+    hyperboloid_distance,
+    hyperboloid_to_halfplane,
+    hyperboloid_to_poincare,
+    klein_distance,
+    klein_to_poincare,
+    like_input,
+    minkowski_dot,
+    poincare_distance,
+    poincare_to_halfplane,
+    poincare_to_hyperboloid,
+    poincare_to_klein,
+)
