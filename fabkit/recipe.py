@@ -1,0 +1,281 @@
+"""Load and validate recipes.
+
+A recipe is a YAML file with one section per stage (see the README's recipe
+reference). :func:`load_recipe` reads it with a safe loader, applies
+``--set key.path=value`` overrides, validates it against the stages' pydantic
+sections and checks the face budget, all before anything is built. Every
+problem becomes one :class:`~fabkit.errors.RecipeError` line naming the file,
+the key path, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
+
+from fabkit.constants import TOL
+from fabkit.errors import RecipeError
+from fabkit.stages import STAGE_NAMES
+
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+TOP_LEVEL_KEYS = ("name", "face_budget", *STAGE_NAMES)
+
+
+@lru_cache(maxsize=1)
+def recipe_model() -> type[BaseModel]:
+    """The pydantic model of a whole recipe, assembled from the stages' sections."""
+    from fabkit.stages import STAGES
+
+    fields: dict[str, Any] = {
+        "name": (str, Field(description="output folder prints/<name>/; default: the recipe file's stem")),
+        "face_budget": (
+            int,
+            Field(
+                TOL.face_budget,
+                gt=0,
+                description="largest intrinsic mesh allowed, in faces, estimated from area and edge length before meshing",
+            ),
+        ),
+    }
+    for spec in STAGES:
+        section = spec.module.Section
+        if spec.name == "surface":
+            fields["surface"] = (section, Field(description="the region to mesh; `kind` is required"))
+        else:
+            fields[spec.name] = (section, Field(default_factory=section, description=spec.summary))
+    return create_model(
+        "Recipe",
+        __config__=ConfigDict(extra="forbid", strict=True, frozen=True),
+        **fields,
+    )
+
+
+class Recipe:
+    """A validated recipe: the sections as attributes (``recipe.thicken.thickness_mm``).
+
+    Attributes
+    ----------
+    name : str
+    path : Path or None
+        The file it was read from.
+    data : pydantic model
+        The validated sections, defaults filled in.
+    """
+
+    def __init__(self, model: BaseModel, path: Path | None):
+        self.model = model
+        self.path = path
+        self.name = model.name
+
+    def __getattr__(self, item: str) -> Any:
+        return getattr(self.model, item)
+
+    @property
+    def base_dir(self) -> Path:
+        return self.path.parent if self.path is not None else Path.cwd()
+
+    def dump(self) -> dict:
+        return self.model.model_dump(mode="json")
+
+
+def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
+    """``"thicken.thickness_mm=2.0"`` -> (["thicken", "thickness_mm"], 2.0); the value is read as YAML."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise RecipeError(source, text, "expected KEY.PATH=VALUE, e.g. thicken.thickness_mm=2.0")
+    try:
+        parsed = yaml.safe_load(value) if value.strip() else None
+    except yaml.YAMLError:
+        parsed = value
+    return key.split("."), parsed
+
+
+def apply_override(data: dict, path: list[str], value: Any, source: str) -> None:
+    node = data
+    for i, part in enumerate(path[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        elif not isinstance(child, dict):
+            raise RecipeError(source, ".".join(path[: i + 1]), f"is {child!r}, not a section; cannot set {'.'.join(path)}")
+        node = child
+    node[path[-1]] = value
+
+
+def _loc_to_key(loc: tuple, data: dict) -> str:
+    """Dotted key path from a pydantic error location, without the union tag."""
+    parts = [str(p) for p in loc]
+    if len(parts) >= 2 and parts[0] == "surface":
+        kind = data.get("surface", {}).get("kind") if isinstance(data.get("surface"), dict) else None
+        if parts[1] == str(kind):
+            parts.pop(1)
+    return ".".join(parts)
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _error_line(source: str, err: dict, data: dict, model: type[BaseModel]) -> RecipeError:
+    key = _loc_to_key(err["loc"], data)
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(model, err["loc"][:-1], data)
+        hint = f"; expected one of: {', '.join(allowed)}" if allowed else ""
+        return RecipeError(source, key, f"unknown key{hint}")
+    if kind == "missing":
+        return RecipeError(source, key, "is required")
+    msg = err["msg"]
+    if msg.startswith("Input should be "):
+        msg = "expected " + msg[len("Input should be ") :]
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    if "input" in err and kind not in ("union_tag_invalid",):
+        return RecipeError(source, key, f"{_short(err['input'])}: {msg}")
+    return RecipeError(source, key, msg)
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple, data: dict) -> list[str]:
+    """The keys a section accepts, for 'unknown key' messages."""
+    node: Any = model
+    for part in loc:
+        fields = getattr(node, "model_fields", None)
+        if fields is None:
+            return []
+        if part in fields:
+            node = fields[part].annotation
+            node = _resolve_section(node, data.get("surface", {}) if part == "surface" else {})
+        elif isinstance(part, str):
+            # a union tag such as 'disk' in ('surface', 'disk', 'radius')
+            continue
+        else:
+            return []
+    fields = getattr(node, "model_fields", None)
+    return sorted(fields) if fields else []
+
+
+def _resolve_section(annotation: Any, data: Any) -> Any:
+    """Pick the member of a discriminated union that the data's ``kind`` names."""
+    from typing import get_args
+
+    if hasattr(annotation, "model_fields"):
+        return annotation
+    for arg in get_args(annotation):
+        resolved = _resolve_section(arg, data)
+        if resolved is None or not hasattr(resolved, "model_fields"):
+            continue
+        kind_field = resolved.model_fields.get("kind")
+        if kind_field is None:
+            return resolved
+        if isinstance(data, dict) and get_args(kind_field.annotation) == (data.get("kind"),):
+            return resolved
+        if isinstance(data, dict) and kind_field.default == data.get("kind"):
+            return resolved
+    for arg in get_args(annotation):
+        if hasattr(arg, "model_fields"):
+            return arg
+    return annotation
+
+
+def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] = (), data: dict | None = None) -> Recipe:
+    """Read, override, validate and budget-check a recipe.
+
+    Parameters
+    ----------
+    path : path of the YAML file, or None with ``data`` given.
+    overrides : ``KEY.PATH=VALUE`` strings, applied in order after reading.
+    data : the recipe as a dict (instead of a file).
+
+    Raises
+    ------
+    RecipeError
+        One line: file, key path, value, what was expected.
+    """
+    source = str(path) if path is not None else "<recipe>"
+    if data is None:
+        p = Path(path)
+        if not p.is_file():
+            raise RecipeError(source, None, "no such recipe file" if not p.exists() else "is not a file")
+        try:
+            text = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise RecipeError(source, None, f"cannot be read ({exc})") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise RecipeError(source, None, f"{where}not valid YAML ({problem})") from None
+        if data is None:
+            data = {}
+    else:
+        data = _deep_copy(data)
+    if not isinstance(data, dict):
+        raise RecipeError(source, None, f"expected a mapping of sections (name, surface, embed, ...), got {type(data).__name__}")
+    for key in data:
+        if not isinstance(key, str):
+            raise RecipeError(source, _short(key), f"section names are strings; expected one of: {', '.join(TOP_LEVEL_KEYS)}")
+    for text in overrides:
+        keypath, value = parse_override(text)
+        apply_override(data, keypath, value, f"{source} (--set {text})")
+    data.setdefault("name", Path(path).stem if path is not None else "recipe")
+    name = data["name"]
+    if not isinstance(name, str) or not NAME_RE.match(name) or ".." in name:
+        raise RecipeError(
+            source, "name", f"{_short(name)}: expected a folder name of letters, digits, '.', '_' or '-' (no '/', no '..')"
+        )
+    if "surface" not in data:
+        raise RecipeError(source, "surface", "is required (with at least `kind`, e.g. surface: {kind: disk})")
+    surface = data["surface"]
+    if not isinstance(surface, dict):
+        raise RecipeError(source, "surface", f"{_short(surface)}: expected a section with `kind`")
+    if "kind" not in surface:
+        raise RecipeError(source, "surface.kind", f"is required; expected one of: {', '.join(surface_kinds())}")
+    if surface["kind"] not in surface_kinds():
+        raise RecipeError(source, "surface.kind", f"{_short(surface['kind'])}: expected one of: {', '.join(surface_kinds())}")
+    model = recipe_model()
+    try:
+        validated = model.model_validate(data)
+    except ValidationError as exc:
+        raise _error_line(source, exc.errors()[0], data, model) from None
+    recipe = Recipe(validated, Path(path) if path is not None else None)
+    _check_budget(recipe, source)
+    return recipe
+
+
+def surface_kinds() -> list[str]:
+    from fabkit.surfaces import KIND_MODULES
+
+    return list(KIND_MODULES)
+
+
+def _check_budget(recipe: Recipe, source: str) -> None:
+    from fabkit.surfaces import estimate_faces
+
+    try:
+        estimate = int(estimate_faces(recipe.surface))
+    except (ValueError, ArithmeticError) as exc:
+        raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
+    if estimate > recipe.face_budget:
+        raise RecipeError(
+            source,
+            "surface.edge_length",
+            f"the mesh would have about {estimate:,} faces, over the budget of {recipe.face_budget:,}; "
+            "raise surface.edge_length, shrink the region, or raise face_budget",
+        )
+
+
+def _deep_copy(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _deep_copy(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_deep_copy(v) for v in obj]
+    return obj

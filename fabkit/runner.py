@@ -1,0 +1,395 @@
+"""The Makefile-style runner.
+
+Call flow: ``build`` loads the recipe, then ``plan`` computes, per stage in
+order, the cache key (stage name, version, effective parameters, upstream
+artifacts' digests) and the reason it would run; ``execute`` walks the plan,
+loading cached artifacts (rebuilding any that fail their digest) and running
+the stages whose entry is missing; ``publish`` writes prints/NAME/ atomically
+from the artifacts. The cache is content-addressed: ``CACHE/<stage>/<key>.art``
+holds the artifact and ``<key>.json`` its digest, size and timing; a record
+per recipe (``CACHE/recipes/<name>.json``) remembers what was built last, so
+``--explain`` can say *why* a stage reruns.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from fabkit import __version__
+from fabkit.artifact import Artifact, atomic_write_bytes, canonical_json, load, save
+from fabkit.errors import CacheCorrupt, FabkitError, RecipeError, StageFailed
+from fabkit.progress import NullProgress, Progress
+from fabkit.recipe import Recipe, load_recipe
+from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES
+
+CACHE_DIR = Path(".fabkit-cache")
+PRINTS_DIR = Path("prints")
+
+
+@dataclass
+class StagePlan:
+    """What the runner knows of one stage before running it."""
+
+    name: str
+    key: str | None  # None when an upstream stage must run first (its digest is unknown)
+    params: dict
+    version: int
+    inputs: dict[str, str | None]
+    run: bool
+    reason: str
+    digest: str | None = None  # of the cached artifact, when there is one
+    seconds: float | None = None  # how long it ran (this build or when cached)
+    status: str = "pending"  # cached | ran | rebuilt | failed | skipped
+
+
+@dataclass
+class BuildResult:
+    recipe: str
+    name: str
+    stages: list[StagePlan] = field(default_factory=list)
+    outputs: list[Path] = field(default_factory=list)
+    report: dict | None = None
+    ok: bool = True
+    error: str | None = None
+    exit_code: int = 0
+    published: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def ran(self) -> list[str]:
+        return [s.name for s in self.stages if s.status in ("ran", "rebuilt")]
+
+
+def _stage_key(name: str, version: int, params: dict, inputs: dict[str, str]) -> str:
+    text = canonical_json({"stage": name, "version": version, "params": params, "inputs": inputs})
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+class Cache:
+    """The content-addressed artifact store."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+
+    def paths(self, stage: str, key: str) -> tuple[Path, Path]:
+        d = self.root / stage
+        return d / f"{key}.art", d / f"{key}.json"
+
+    def meta(self, stage: str, key: str) -> dict | None:
+        """The entry's metadata if the entry is present and the right size, else None."""
+        art, meta = self.paths(stage, key)
+        try:
+            info = json.loads(meta.read_text())
+            if art.stat().st_size != info["size"]:
+                return None
+            return info
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
+    def exists_but_damaged(self, stage: str, key: str) -> bool:
+        art, meta = self.paths(stage, key)
+        return (art.exists() or meta.exists()) and self.meta(stage, key) is None
+
+    def load(self, stage: str, key: str) -> Artifact:
+        art, _ = self.paths(stage, key)
+        meta = self.meta(stage, key)
+        if meta is None:
+            raise CacheCorrupt(f"{art}: missing or wrong size")
+        artifact = load(art)
+        return artifact
+
+    def store(self, stage: str, key: str, artifact: Artifact, seconds: float) -> str:
+        art, meta = self.paths(stage, key)
+        digest = save(artifact, art)
+        atomic_write_bytes(
+            meta,
+            json.dumps({"digest": digest, "size": art.stat().st_size, "seconds": round(seconds, 3), "fabkit": __version__}).encode(),
+        )
+        return digest
+
+    def record_path(self, name: str) -> Path:
+        return self.root / "recipes" / f"{name}.json"
+
+    def last_record(self, name: str) -> dict:
+        try:
+            return json.loads(self.record_path(name).read_text())
+        except (OSError, ValueError):
+            return {}
+
+    def write_record(self, name: str, plans: list[StagePlan]) -> None:
+        record = {
+            p.name: {"key": p.key, "version": p.version, "params": p.params, "inputs": p.inputs}
+            for p in plans
+            if p.key is not None and p.status in ("cached", "ran", "rebuilt")
+        }
+        old = self.last_record(name)
+        old.update(record)
+        atomic_write_bytes(self.record_path(name), json.dumps(old, sort_keys=True, indent=1).encode())
+
+
+def _changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for k in sorted(set(old) | set(new)):
+            out += _changed_keys(old.get(k), new.get(k), f"{prefix}{k}.")
+        return out
+    return [] if old == new else [prefix.rstrip(".")]
+
+
+def _why(stage: str, params: dict, version: int, inputs: dict, last: dict) -> str:
+    """The reason a stage with no cache entry must run, from what was built last."""
+    prev = last.get(stage)
+    if not prev:
+        return "missing (never built)"
+    if prev.get("version") != version:
+        return f"code version changed ({prev.get('version')} -> {version})"
+    changed = _changed_keys(prev.get("params", {}), params)
+    if changed:
+        shown = ", ".join(changed[:4]) + (", ..." if len(changed) > 4 else "")
+        return f"parameters changed: {shown}"
+    moved = [k for k in inputs if prev.get("inputs", {}).get(k) != inputs[k]]
+    if moved:
+        return f"upstream changed: {', '.join(moved)}"
+    return "missing (cache entry removed)"
+
+
+def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None = None) -> list[StagePlan]:
+    """Per stage, its key and whether it must run, and why."""
+    last = cache.last_record(recipe.name)
+    plans: dict[str, StagePlan] = {}
+    stop = STAGE_NAMES.index(until) + 1 if until else len(STAGES)
+    for spec in STAGES[:stop]:
+        mod = spec.module
+        params = mod.params(recipe)
+        params = json.loads(canonical_json(params))
+        inputs = {n: plans[n].digest if not plans[n].run else None for n in spec.needs}
+        version = int(mod.VERSION)
+        pending = [n for n, d in inputs.items() if d is None]
+        if pending:
+            plans[spec.name] = StagePlan(
+                spec.name, None, params, version, inputs, True, f"upstream reruns: {', '.join(pending)}"
+            )
+            continue
+        key = _stage_key(spec.name, version, params, inputs)
+        meta = cache.meta(spec.name, key)
+        if force:
+            run, reason = True, "forced (--force)"
+        elif meta is not None:
+            run, reason = False, "up to date"
+        elif cache.exists_but_damaged(spec.name, key):
+            run, reason = True, "cache entry corrupt (truncated or altered): rebuilding"
+        else:
+            run, reason = True, _why(spec.name, params, version, inputs, last)
+        p = StagePlan(spec.name, key, params, version, inputs, run, reason)
+        if meta is not None and not force:
+            p.digest = meta["digest"]
+            p.seconds = meta.get("seconds")
+        plans[spec.name] = p
+    return list(plans.values())
+
+
+class Runner:
+    """Executes a plan: loads what is cached, runs what is not, in stage order."""
+
+    def __init__(self, recipe: Recipe, cache: Cache, plans: list[StagePlan], *, progress_factory=None, on_stage=None):
+        self.recipe = recipe
+        self.cache = cache
+        self.plans = {p.name: p for p in plans}
+        self.order = [p.name for p in plans]
+        self.artifacts: dict[str, Artifact] = {}
+        self.progress_factory: Callable[[str], Any] = progress_factory or (lambda name: _NullCtx())
+        self.on_stage = on_stage or (lambda plan: None)
+        self.notes: list[str] = []
+
+    def artifact(self, name: str) -> Artifact:
+        """The stage's artifact, from memory, the cache, or by running it."""
+        if name in self.artifacts:
+            return self.artifacts[name]
+        p = self.plans[name]
+        if not p.run and p.key is not None:
+            try:
+                art = self.cache.load(name, p.key)
+                self.artifacts[name] = art
+                return art
+            except CacheCorrupt as exc:
+                self.notes.append(f"{name}: cache entry corrupt ({exc}); rebuilt")
+                p.run, p.reason = True, "cache entry corrupt: rebuilt"
+        self._run(p)
+        return self.artifacts[name]
+
+    def _run(self, p: StagePlan) -> None:
+        spec = BY_NAME[p.name]
+        inputs = {n: self.artifact(n) for n in spec.needs}
+        digests = {n: self.plans[n].digest for n in spec.needs}
+        if p.key is None or digests != p.inputs:
+            p.inputs = digests
+            p.key = _stage_key(p.name, p.version, p.params, digests)
+            meta = self.cache.meta(p.name, p.key)
+            if meta is not None and p.reason.startswith("upstream reruns"):
+                # early cutoff: the upstream rebuilt to the same content as before
+                try:
+                    self.artifacts[p.name] = self.cache.load(p.name, p.key)
+                    p.digest, p.run, p.status, p.reason = meta["digest"], False, "cached", "up to date (upstream unchanged)"
+                    p.seconds = meta.get("seconds")
+                    self.on_stage(p)
+                    return
+                except CacheCorrupt:
+                    pass
+        t0 = time.perf_counter()
+        with self.progress_factory(p.name) as progress:
+            try:
+                art = spec.module.run(p.params, inputs, progress)
+            except FabkitError:
+                p.status = "failed"
+                raise
+        p.seconds = time.perf_counter() - t0
+        p.digest = self.cache.store(p.name, p.key, art, p.seconds)
+        p.status = "rebuilt" if "corrupt" in p.reason else "ran"
+        self.artifacts[p.name] = art
+        self.on_stage(p)
+
+    def execute(self) -> None:
+        for name in self.order:
+            p = self.plans[name]
+            if p.run:
+                self.artifact(name)
+            else:
+                p.status = "cached"
+                self.on_stage(p)
+
+
+class _NullCtx(NullProgress):
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+
+def build(
+    recipe_path: str | Path,
+    *,
+    overrides: list[str] | tuple[str, ...] = (),
+    force: bool = False,
+    explain: bool = False,
+    until: str | None = None,
+    cache_dir: str | Path | None = None,
+    prints_dir: str | Path | None = None,
+    progress_factory=None,
+    on_stage=None,
+) -> BuildResult:
+    """Build one recipe; the Python face of ``fabkit build``.
+
+    Parameters
+    ----------
+    recipe_path : the recipe's YAML file.
+    overrides : ``KEY.PATH=VALUE`` strings (``--set``).
+    force : rerun every stage.
+    explain : plan only: say per stage whether it would run and why; run nothing.
+    until : stop after this stage (nothing is published then).
+    cache_dir, prints_dir : default ``.fabkit-cache`` and ``prints`` in the current folder.
+    progress_factory : ``name -> context manager yielding a Progress`` for live status.
+    on_stage : called with each StagePlan as it is resolved (cached or ran).
+
+    Returns
+    -------
+    BuildResult
+        ``exit_code`` 0 (built, every check passed), 1 (a stage failed or a
+        check failed), 2 (the recipe is invalid).
+    """
+    result = BuildResult(recipe=str(recipe_path), name=Path(recipe_path).stem)
+    try:
+        recipe = load_recipe(recipe_path, overrides)
+    except RecipeError as exc:
+        result.ok, result.error, result.exit_code = False, str(exc), 2
+        return result
+    result.name = recipe.name
+    if until is not None and until not in STAGE_NAMES:
+        result.ok, result.exit_code = False, 2
+        result.error = f"--until: {until!r}: expected one of: {', '.join(STAGE_NAMES)}"
+        return result
+    cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
+    prints = Path(prints_dir) if prints_dir else PRINTS_DIR
+    try:
+        plans = plan(recipe, cache, force=force, until=until)
+    except FabkitError as exc:
+        result.ok, result.error, result.exit_code = False, str(exc), exc.exit_code
+        return result
+    result.stages = plans
+    if explain:
+        return result
+    runner = Runner(recipe, cache, plans, progress_factory=progress_factory, on_stage=on_stage)
+    try:
+        runner.execute()
+    except StageFailed as exc:
+        failed = next((p.name for p in plans if p.status == "failed"), "?")
+        result.ok, result.exit_code = False, 1
+        result.error = f"{recipe.path}: stage {failed} failed: {exc}"
+        _finish(cache, recipe, plans, runner, result)
+        return result
+    except FabkitError as exc:
+        failed = next((p.name for p in plans if p.status == "failed"), "?")
+        result.ok, result.exit_code = False, exc.exit_code
+        result.error = f"{recipe.path}: stage {failed}: {exc}"
+        _finish(cache, recipe, plans, runner, result)
+        return result
+    _finish(cache, recipe, plans, runner, result)
+    if until is not None:
+        result.notes.append(f"stopped after {until} (--until): prints/{recipe.name}/ left as it was")
+        return result
+    from fabkit.publish import publish
+
+    result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
+    result.ok = bool(result.report.get("ok", False))
+    result.exit_code = 0 if result.ok else 1
+    if not result.ok:
+        failing = [c["name"] for c in result.report.get("checks", []) if c.get("status") == "fail"]
+        result.error = f"{recipe.path}: the print fails these checks: {', '.join(failing)} (see prints/{recipe.name}/report.html)"
+    return result
+
+
+def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
+    cache.write_record(recipe.name, plans)
+    result.notes.extend(runner.notes)
+
+
+def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
+    """Build several recipes, ``jobs`` at a time in separate processes; results in input order."""
+    if jobs <= 1 or len(recipes) <= 1:
+        return [build(r, **kwargs) for r in recipes]
+    from concurrent.futures import ProcessPoolExecutor
+
+    kwargs = {k: v for k, v in kwargs.items() if k not in ("progress_factory", "on_stage")}
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(build, r, **kwargs) for r in recipes]
+        return [f.result() for f in futures]
+
+
+def clean(name: str | None = None, *, cache_dir: str | Path | None = None, prints_dir: str | Path | None = None) -> list[Path]:
+    """Remove a recipe's prints folder and record (or, with no name, the whole cache). Returns what was removed."""
+    import shutil
+
+    cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
+    prints = Path(prints_dir) if prints_dir else PRINTS_DIR
+    removed: list[Path] = []
+    if name is None:
+        if cache.root.exists():
+            shutil.rmtree(cache.root)
+            removed.append(cache.root)
+        return removed
+    if "/" in name or ".." in name:
+        raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected a recipe name, not a path")
+    for target in (prints / name, cache.record_path(name)):
+        if target.is_dir():
+            shutil.rmtree(target)
+            removed.append(target)
+        elif target.exists():
+            os.unlink(target)
+            removed.append(target)
+    return removed
