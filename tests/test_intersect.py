@@ -1,0 +1,151 @@
+"""Self-intersection test: closed cases and a brute-force reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fabkit.fab.intersect import intersecting_faces, intersecting_pairs, pairs_between
+
+
+def _two(t1, t2):
+    V = np.array(list(t1) + list(t2), dtype=float)
+    return V, np.array([[0, 1, 2], [3, 4, 5]])
+
+
+def test_crossing_triangles():
+    V, F = _two([(0, 0, 0), (2, 0, 0), (0, 2, 0)], [(0.5, 0.5, -1), (0.5, 0.5, 1), (3, 3, 0.2)])
+    pairs, pts = intersecting_pairs(V, F, return_points=True)
+    np.testing.assert_array_equal(pairs, [[0, 1]])
+    # The crossing segment lies in z = 0 inside the first triangle.
+    assert abs(pts[0, 2]) < 1e-12
+    assert pts[0, 0] >= 0 and pts[0, 1] >= 0 and pts[0, 0] + pts[0, 1] <= 2
+
+
+def test_separate_triangles():
+    V, F = _two([(0, 0, 0), (2, 0, 0), (0, 2, 0)], [(0.5, 0.5, 0.1), (0.5, 0.5, 1), (3, 3, 0.2)])
+    assert len(intersecting_pairs(V, F)) == 0
+
+
+def test_touching_point_counts():
+    # A corner of the second triangle touches the interior of the first.
+    V, F = _two([(0, 0, 0), (2, 0, 0), (0, 2, 0)], [(0.5, 0.5, 0.0), (0.5, 0.5, 1), (1, 2, 1)])
+    assert len(intersecting_pairs(V, F)) == 1
+
+
+def test_coplanar_overlap_and_disjoint():
+    V, F = _two([(0, 0, 0), (2, 0, 0), (0, 2, 0)], [(0.5, 0.5, 0), (3, 0.5, 0), (0.5, 3, 0)])
+    assert len(intersecting_pairs(V, F)) == 1
+    V, F = _two([(0, 0, 0), (2, 0, 0), (0, 2, 0)], [(1.1, 1.1, 0), (3, 1.1, 0), (1.1, 3, 0)])
+    assert len(intersecting_pairs(V, F)) == 0
+
+
+def test_shared_vertex_crossing_and_fan():
+    # Two faces sharing vertex 0 whose interiors cross each other.
+    V = np.array([(0, 0, 0), (2, 0, 0), (0, 2, 0), (1, 1, -1), (1, 1, 1)], float)
+    F = np.array([[0, 1, 2], [0, 3, 4]])
+    assert len(intersecting_pairs(V, F)) == 1
+    # A proper fan around vertex 0: neighbours only.
+    ang = np.linspace(0, 2 * np.pi, 7)[:-1]
+    V = np.r_[[[0, 0, 0]], np.c_[np.cos(ang), np.sin(ang), 0.3 * np.cos(3 * ang)]]
+    F = np.array([[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)])
+    assert len(intersecting_pairs(V, F)) == 0
+
+
+def test_shared_edge_folded_flat():
+    # Two coplanar faces on the same side of their shared edge overlap.
+    V = np.array([(0, 0, 0), (2, 0, 0), (1, 1, 0), (1, 2, 0)], float)
+    assert len(intersecting_pairs(V, np.array([[0, 1, 2], [1, 0, 3]]))) == 1
+    V[3] = (1, -1, 0)
+    assert len(intersecting_pairs(V, np.array([[0, 1, 2], [1, 0, 3]]))) == 0
+
+
+def _grid(n, z=None):
+    x, y = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n))
+    zz = np.zeros_like(x) if z is None else z(x, y)
+    V = np.c_[x.ravel(), y.ravel(), zz.ravel()]
+    idx = np.arange(n * n).reshape(n, n)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
+    return V, np.r_[np.c_[a, b, d], np.c_[a, d, c]]
+
+
+def test_clean_surfaces_have_none():
+    trimesh = pytest.importorskip("trimesh")
+    s = trimesh.creation.icosphere(subdivisions=4)
+    assert len(intersecting_pairs(s.vertices, s.faces)) == 0
+    V, F = _grid(40, lambda x, y: 0.05 * np.sin(20 * x) * np.cos(15 * y))
+    assert len(intersecting_pairs(V, F)) == 0
+    V, F = _grid(30)  # exactly flat: all pairs coplanar
+    assert len(intersecting_pairs(V, F)) == 0
+
+
+def test_planted_crossing_in_grid():
+    V, F = _grid(30, lambda x, y: 0.02 * np.sin(6 * x))
+    # A vertical triangle piercing the sheet near (0.5, 0.5), far from the rim.
+    spike = np.array([(0.5, 0.5, -0.2), (0.52, 0.51, 0.2), (0.49, 0.53, 0.2)])
+    V2 = np.r_[V, spike]
+    F2 = np.r_[F, [[len(V), len(V) + 1, len(V) + 2]]]
+    pairs = intersecting_pairs(V2, F2)
+    assert len(pairs) >= 1
+    assert np.all(pairs[:, 1] == len(F))  # every hit involves the spike
+    faces = intersecting_faces(V2, F2)
+    assert len(F) in faces
+    # The sheet faces hit are those whose xy-footprint the spike crosses: near the centre.
+    centres = V[F[faces[faces < len(F)]]].mean(axis=1)
+    assert np.all(np.abs(centres[:, :2] - 0.5) < 0.1)
+    between = pairs_between(V, F, spike, [[0, 1, 2]])
+    np.testing.assert_array_equal(np.sort(between[:, 0]), np.sort(pairs[:, 0]))
+
+
+def test_pushed_vertex_through_sphere():
+    trimesh = pytest.importorskip("trimesh")
+    s = trimesh.creation.icosphere(subdivisions=2)
+    V = np.array(s.vertices)
+    top = int(np.argmax(V[:, 2]))
+    V[top] = (0, 0, -1.3)  # through the bottom of the sphere
+    faces = intersecting_faces(V, s.faces)
+    assert len(faces) > 0
+    assert np.any(np.isin(s.faces[faces], top).any(axis=1))
+
+
+def _segment_hits_triangle(p, q, tri):
+    """Reference: does segment pq cross triangle tri (Moller-Trumbore)?"""
+    d = q - p
+    e1, e2 = tri[1] - tri[0], tri[2] - tri[0]
+    h = np.cross(d, e2)
+    a = e1 @ h
+    if abs(a) < 1e-14:
+        return False
+    f = 1.0 / a
+    s = p - tri[0]
+    u = f * (s @ h)
+    if u < 0 or u > 1:
+        return False
+    qq = np.cross(s, e1)
+    v = f * (d @ qq)
+    if v < 0 or u + v > 1:
+        return False
+    t = f * (e2 @ qq)
+    return 0 <= t <= 1
+
+
+def _reference(T1, T2):
+    for A, B in ((T1, T2), (T2, T1)):
+        for i in range(3):
+            if _segment_hits_triangle(A[i], A[(i + 1) % 3], B):
+                return True
+    return False
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_triangles_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n = 60
+    centres = rng.uniform(0, 1, (n, 3))
+    T = centres[:, None, :] + rng.normal(0, 0.12, (n, 3, 3))
+    V = T.reshape(-1, 3)
+    F = np.arange(3 * n).reshape(n, 3)
+    expected = {(i, j) for i in range(n) for j in range(i + 1, n) if _reference(T[i], T[j])}
+    got = {tuple(p) for p in intersecting_pairs(V, F).tolist()}
+    assert got == expected
+    assert len(expected) > 0
