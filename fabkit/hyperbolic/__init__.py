@@ -30,3 +30,35 @@ from fabkit.hyperbolic.models import (
     poincare_to_hyperboloid,
     poincare_to_klein,
 )
+from fabkit.hyperbolic.isometries import (
+    CAYLEY,
+    Mobius,
+    disk_isometry,
+    disk_rotation,
+    disk_translation,
+    halfplane_dilation,
+    halfplane_isometry,
+    halfplane_translation,
+    random_disk_isometry,
+    random_halfplane_isometry,
+    recentre,
+)
+from fabkit.hyperbolic.curves import (
+    circle_points,
+    fermi_to_halfplane,
+    fermi_to_poincare,
+    geodesic_point,
+    halfplane_to_fermi,
+    horocycle_points,
+    hypercycle_points,
+    polyline_length,
+)
+from fabkit.hyperbolic.areas import (
+    band_area,
+    circle_length,
+    disk_area,
+    equilateral_triangle_area,
+    horocyclic_band_area,
+    stereographic_to_sphere,
+    triangle_area,
+)

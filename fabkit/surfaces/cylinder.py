@@ -1,0 +1,68 @@
+"""``cylinder``: the points within ``width`` of a closed geodesic of length ``core_length``.
+
+The quotient of the half-plane by the dilation ``z -> e^core_length z`` (the
+paper lantern): the core is the imaginary axis, and points are placed in
+Fermi coordinates ``z = e^s (tanh r + i sech r)``, ``0 <= s < core_length``,
+``|r| <= width``. Rows are the hypercycles ``r = const`` (each of length
+``core_length cosh r``), ``edge * sqrt(3)/2`` apart; the seam ``s = 0 ~
+core_length`` is glued, and springs across it are measured with one end
+dilated (``period: {"type": "dilation", "value": e^core_length}``).
+Area ``2 core_length sinh width``; boundary ``2 core_length cosh width``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from fabkit.surfaces._common import CommonSection
+
+KIND = "cylinder"
+DEFAULT_EDGE = 0.0345
+
+
+class Section(CommonSection):
+    kind: Literal["cylinder"] = Field(default="cylinder", description="collar of a closed geodesic (quotient by a dilation)")
+    core_length: float = Field(default=6.0, gt=0, description="length of the closed core geodesic, hyperbolic units")
+    width: float = Field(default=1.5, gt=0, description="distance from the core to each boundary curve (half the collar's width), hyperbolic units")
+    edge_length: float | None = Field(
+        default=None, gt=0, description=f"target edge length, hyperbolic units; null: {DEFAULT_EDGE} (about 50 000 faces at the defaults)"
+    )
+
+
+def exact_area(section: Section) -> float:
+    from fabkit.hyperbolic import band_area
+
+    return float(band_area(section.core_length, section.width))
+
+
+def generate(section: Section):
+    from fabkit.errors import StageFailed
+    from fabkit.hyperbolic import fermi_to_halfplane
+    from fabkit.surfaces._common import finish, require_curvature, require_triangle, resolved_edge
+    from fabkit.surfaces._rows import closed_row_params, mesh_closed_rows, row_counts, row_positions
+
+    require_triangle(section, KIND)
+    require_curvature(section, KIND, (-1,))
+    e = resolved_edge(section, DEFAULT_EDGE)
+    L, w = section.core_length, section.width
+    if L < 6 * e:
+        raise StageFailed(f"core_length {L:g} is under 6 edges of {e:g}", hint="surface.core_length or surface.edge_length")
+    r = row_positions([-w, w], e)
+    counts = row_counts(L * np.cosh(r), e, minimum=6, stagger=False)
+    params = closed_row_params(counts)
+    row_of_vertex, faces, _ = mesh_closed_rows(params)
+    z = fermi_to_halfplane(L * np.concatenate(params), r[row_of_vertex])
+    return finish(
+        z,
+        faces,
+        model="upper_half_plane",
+        curvature=-1,
+        edge_length=e,
+        area=exact_area(section),
+        boundary_length=float(2 * L * np.cosh(w)),
+        period={"type": "dilation", "value": float(np.exp(L))},
+        extra_info={"kind": KIND},
+    )

@@ -1,0 +1,77 @@
+"""``pseudosphere``: the horocyclic band ``y_min <= y <= y_max`` of the half-plane modulo ``x -> x + 2π``.
+
+With ``y_min >= 1`` this is Beltrami's tractricoid exactly (the horocycle at
+height ``y`` is its circle of radius ``1/y``); with ``y_min < 1`` the band
+reaches past the rim and must ruffle. Rows are the horocycles, spaced
+``edge * sqrt(3)/2`` apart in ``log y`` (their distance), each holding
+``round(2π / (y edge))`` vertices; the seam ``x = 0 ~ 2π`` is glued (no vertex
+is repeated), and springs across it are measured with one end moved by 2π
+(``period: {"type": "translation_x", "value": 2π}``). Area ``2π(1/y_min − 1/y_max)``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from fabkit.surfaces._common import CommonSection
+
+KIND = "pseudosphere"
+DEFAULT_EDGE = 0.021
+PERIOD_X = 2 * np.pi
+
+
+class Section(CommonSection):
+    kind: Literal["pseudosphere"] = Field(default="pseudosphere", description="horocyclic band of the half-plane modulo x -> x + 2 pi")
+    y_min: float = Field(default=0.6, gt=0, description="lower horocycle, height in the upper half-plane (y >= 1 stays on Beltrami's tractricoid)")
+    y_max: float = Field(default=8.0, gt=0, description="upper horocycle, height in the upper half-plane (the narrow end, of length 2 pi / y_max)")
+    edge_length: float | None = Field(
+        default=None, gt=0, description=f"target edge length, hyperbolic units; null: {DEFAULT_EDGE} (about 50 000 faces for y 0.6 to 8)"
+    )
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.y_max <= self.y_min:
+            raise ValueError(f"y_max ({self.y_max}) must exceed y_min ({self.y_min})")
+        return self
+
+
+def exact_area(section: Section) -> float:
+    from fabkit.hyperbolic import horocyclic_band_area
+
+    return float(horocyclic_band_area(PERIOD_X, section.y_min, section.y_max))
+
+
+def generate(section: Section):
+    from fabkit.errors import StageFailed
+    from fabkit.surfaces._common import finish, require_curvature, require_triangle, resolved_edge
+    from fabkit.surfaces._rows import closed_row_params, mesh_closed_rows, row_counts, row_positions
+
+    require_triangle(section, KIND)
+    require_curvature(section, KIND, (-1,))
+    e = resolved_edge(section, DEFAULT_EDGE)
+    top = PERIOD_X / section.y_max
+    if top < 6 * e:
+        raise StageFailed(
+            f"the top horocycle (y_max {section.y_max:g}) is {top:.4g} long, under 6 edges of {e:g}",
+            hint="surface.y_max (lower) or surface.edge_length (smaller)",
+        )
+    heights = np.exp(row_positions([np.log(section.y_min), np.log(section.y_max)], e))
+    heights[0], heights[-1] = section.y_min, section.y_max
+    counts = row_counts(PERIOD_X / heights, e, minimum=6, stagger=False)
+    params = closed_row_params(counts)
+    row_of_vertex, faces, _ = mesh_closed_rows(params)
+    z = PERIOD_X * np.concatenate(params) + 1j * heights[row_of_vertex]
+    return finish(
+        z,
+        faces,
+        model="upper_half_plane",
+        curvature=-1,
+        edge_length=e,
+        area=exact_area(section),
+        boundary_length=float(PERIOD_X / section.y_min + PERIOD_X / section.y_max),
+        period={"type": "translation_x", "value": float(PERIOD_X)},
+        extra_info={"kind": KIND},
+    )
