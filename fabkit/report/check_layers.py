@@ -1,0 +1,104 @@
+"""Island detection, as resin slicers do it: regions of a layer that overlap nothing below.
+
+The solid is sliced (manifold3d ``slice``) at the middle of every layer above
+the first; each connected region of a layer (``CrossSection.decompose``) that
+shares no area with the previous layer starts in mid-air. The first layer
+rests on the bed (the lowest point: slicers drop the part onto the bed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fabkit.report import limits as L
+from fabkit.report.meshdata import PrintMesh
+from fabkit.report.result import Finding, make_entry, not_checked
+
+
+def _centroid(cs) -> np.ndarray:
+    """(2,) float64, mm: area centroid of a CrossSection's polygons (holes count negative)."""
+    total = 0.0
+    acc = np.zeros(2)
+    for poly in cs.to_polygons():
+        p = np.asarray(poly, dtype=np.float64)
+        q = np.roll(p, -1, axis=0)
+        cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+        a = 0.5 * cross.sum()
+        if a == 0:
+            continue
+        acc += ((p + q) * cross[:, None]).sum(axis=0) / 6.0
+        total += a
+    if total == 0:
+        lo = np.asarray(cs.bounds()[:2])
+        hi = np.asarray(cs.bounds()[2:])
+        return 0.5 * (lo + hi)
+    return acc / total
+
+
+def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS) -> tuple[list[dict], float]:
+    """Regions of each layer with no overlap with the layer below.
+
+    Parameters
+    ----------
+    manifold : manifold3d.Manifold, mm
+    layer_mm : float, mm
+    z_min, z_max : float, mm
+        The part's lowest and highest point.
+    max_layers : int
+        Above this many layers the step grows to a multiple of ``layer_mm``.
+
+    Returns
+    -------
+    islands : list of dict
+        ``layer`` (index from the bed, 0-based), ``z_mm`` (slice height),
+        ``x_mm``, ``y_mm`` (region centroid), ``area_mm2``.
+    step_mm : float
+        The slicing step used.
+    """
+    height = z_max - z_min
+    n = max(int(np.floor(height / layer_mm)), 1)
+    stride = max(1, int(np.ceil(n / max_layers)))
+    step = layer_mm * stride
+    islands: list[dict] = []
+    prev = None
+    k = 0
+    while True:
+        z = z_min + (k + 0.5) * step
+        if z >= z_max:
+            break
+        cs = manifold.slice(z)
+        if prev is not None and not cs.is_empty():
+            for region in cs.decompose():
+                area = region.area()
+                if area < L.ISLAND_MIN_AREA_MM2:
+                    continue
+                if prev.is_empty() or (region ^ prev).area() < L.ISLAND_MIN_AREA_MM2:
+                    c = _centroid(region)
+                    islands.append(
+                        {"layer": k * stride, "z_mm": float(z), "x_mm": float(c[0]), "y_mm": float(c[1]), "area_mm2": float(area)}
+                    )
+        prev = cs
+        k += 1
+    return islands, step
+
+
+def check_islands(pm: PrintMesh, printer: dict) -> Finding:
+    """Count of islands and the layers they start at; any island fails."""
+    if pm.manifold is None:
+        return not_checked("islands", "the mesh is not a closed solid (see the solid check)", "count")
+    layer = printer["layer_mm"]
+    lo, hi = pm.bounds
+    islands, step = find_islands(pm.manifold, layer, float(lo[2]), float(hi[2]))
+    marks = {"islands": islands}
+    coarse = f" (sliced every {step:.2f} mm)" if step > layer * 1.0001 else ""
+    extra = dict(islands=islands[:50], step_mm=step)
+    if not islands:
+        msg = f"every layer of {layer:.2f} mm rests on the layer below{coarse}"
+        return Finding(make_entry("islands", "pass", 0, 0, "count", msg, **extra), marks)
+    parts = [
+        f"layer {i['layer']} (z {i['z_mm']:.2f} mm) at ({i['x_mm']:.1f}, {i['y_mm']:.1f}), {i['area_mm2']:.1f} mm^2"
+        for i in islands[:4]
+    ]
+    more = f", and {len(islands) - 4} more" if len(islands) > 4 else ""
+    msg = f"{len(islands)} islands start in mid-air: " + "; ".join(parts) + more + coarse
+    return Finding(make_entry("islands", "fail", len(islands), 0, "count", msg, **extra), marks)

@@ -1,0 +1,80 @@
+"""The printability checks as a registry, and :func:`run_checks` that runs them on a print.
+
+Each mesh check is ``check(pm: PrintMesh, printer: dict) -> Finding``; the
+registry :data:`MESH_CHECKS` keeps them in report order. Material (and the
+slicer, when asked) follow; surface fidelity is added by the validate stage
+for prints made from a recipe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from fabkit.report.check_layers import check_islands
+from fabkit.report.check_material import check_material, check_slicer
+from fabkit.report.check_placement import check_fit, check_stability
+from fabkit.report.check_topology import check_degenerate, check_intersections, check_solid
+from fabkit.report.check_walls import check_overhang, check_thickness
+from fabkit.report.meshdata import PrintMesh
+from fabkit.report.result import Finding
+
+#: name -> check(pm, printer) -> Finding, in report order.
+MESH_CHECKS: dict[str, Callable[[PrintMesh, dict], Finding]] = {
+    "solid": check_solid,
+    "intersections": check_intersections,
+    "degenerate": check_degenerate,
+    "thickness": check_thickness,
+    "overhang": check_overhang,
+    "islands": check_islands,
+    "fit": check_fit,
+    "stability": check_stability,
+}
+
+#: Slicers the material check can ask for their own figures.
+SLICERS: dict[str, Callable[[PrintMesh, dict, dict], Finding]] = {"prusaslicer": check_slicer}
+
+
+@dataclass
+class CheckRun:
+    """The checks' entries, in order, and the marks the renders use."""
+
+    checks: list[dict[str, Any]]
+    marks: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True when no check fails (warnings do not)."""
+        return all(c["status"] != "fail" for c in self.checks)
+
+
+def run_checks(pm: PrintMesh, printer: dict, material: dict, slicer: str = "none", progress=None) -> CheckRun:
+    """Run every mesh check, then material (and the slicer when ``slicer`` is not ``"none"``).
+
+    Parameters
+    ----------
+    pm : PrintMesh, mm
+    printer : dict
+        From :func:`fabkit.report.limits.resolve_printer`.
+    material : dict
+        From :func:`fabkit.report.limits.resolve_material`.
+    slicer : str
+        ``"none"`` or a key of :data:`SLICERS`.
+    progress : fabkit.progress.Progress, optional
+    """
+    checks, marks = [], {}
+    steps = list(MESH_CHECKS.items())
+    for i, (name, fn) in enumerate(steps):
+        if progress is not None:
+            progress.update(f"check {name}", fraction=i / (len(steps) + 1))
+        found = fn(pm, printer)
+        checks.append(found.entry)
+        marks.update(found.marks)
+    checks.append(check_material(pm, printer, material).entry)
+    if slicer != "none":
+        if slicer not in SLICERS:
+            raise ValueError(f"unknown slicer {slicer!r}; expected 'none' or one of {sorted(SLICERS)}")
+        if progress is not None:
+            progress.update(f"slicing with {slicer}", fraction=len(steps) / (len(steps) + 1))
+        checks.append(SLICERS[slicer](pm, printer, material).entry)
+    return CheckRun(checks=checks, marks=marks)

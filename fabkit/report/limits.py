@@ -1,0 +1,100 @@
+"""Printer limits and material figures the checks compare against.
+
+A printer is a profile from :data:`fabkit.constants.PRINTER_PROFILES` (``fdm``
+or ``resin``) with any of its values overridden; a material is an entry of
+:data:`fabkit.constants.MATERIALS`. Thresholds that are not printer settings
+(how much thin wall or overhang is tolerated, the bed tolerance) live here as
+module constants, each documented with its unit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fabkit.constants import MATERIALS, PRINTER_PROFILES
+from fabkit.errors import RecipeError
+
+#: |min z| above this (mm) means the print does not stand on the bed.
+BED_Z_TOL_MM = 1e-3
+
+#: Faces whose vertices all lie within this fraction of a layer above the
+#: lowest point rest on the bed (the first layer prints them).
+CONTACT_LAYER_FRACTION = 0.5
+
+#: Thin-wall samples covering more than this fraction of the surface fail the
+#: thickness check; fewer thin samples only warn (sharp edges, tips).
+THIN_AREA_FRACTION_FAIL = 0.01
+
+#: Unsupported overhang area (mm^2) a printer bridges without help; more fails.
+OVERHANG_AREA_FAIL_MM2 = 1.0
+
+#: Regions smaller than this (mm^2) in a layer are ignored by the island check
+#: (slicing noise at a tangent plane).
+ISLAND_MIN_AREA_MM2 = 1e-4
+
+#: Most layers the island check slices; taller prints are sliced at a multiple
+#: of the layer height (reported in the message).
+ISLAND_MAX_LAYERS = 4000
+
+#: Surface points sampled for the thickness check.
+THICKNESS_SAMPLES = 4000
+
+#: The centre of mass closer than this (mm) to the edge of the bed contact warns.
+STABILITY_MARGIN_MM = 1.0
+
+PRINTER_KEYS = ("bed_mm", "nozzle_mm", "layer_mm", "min_wall_mm", "overhang_deg")
+
+
+def resolve_printer(profile: str = "fdm", overrides: dict | None = None, source: str = "validate.printer") -> dict[str, Any]:
+    """The printer limits: a profile's values with ``overrides`` applied.
+
+    Parameters
+    ----------
+    profile : str
+        A key of :data:`fabkit.constants.PRINTER_PROFILES`.
+    overrides : dict, optional
+        Any of ``bed_mm`` (3 floats, mm), ``nozzle_mm``, ``layer_mm``,
+        ``min_wall_mm`` (mm) and ``overhang_deg`` (degrees from vertical);
+        None values are ignored.
+    source : str
+        Named in errors (the recipe key or the command-line option).
+
+    Returns
+    -------
+    dict
+        ``profile`` plus every key of :data:`PRINTER_KEYS`, floats.
+
+    Raises
+    ------
+    RecipeError
+        Unknown profile or key, or a value out of range.
+    """
+    if profile not in PRINTER_PROFILES:
+        raise RecipeError(source, "profile", f"unknown printer profile {profile!r}; expected one of {sorted(PRINTER_PROFILES)}")
+    out: dict[str, Any] = {"profile": profile, **{k: v for k, v in PRINTER_PROFILES[profile].items()}}
+    for key, value in (overrides or {}).items():
+        if value is None or key == "profile":
+            continue
+        if key not in PRINTER_KEYS:
+            raise RecipeError(source, key, f"unknown printer setting; expected one of {list(PRINTER_KEYS)}")
+        out[key] = value
+    bed = [float(x) for x in out["bed_mm"]]
+    if len(bed) != 3 or min(bed) <= 0:
+        raise RecipeError(source, "bed_mm", f"expected 3 positive sizes in mm, got {out['bed_mm']!r}")
+    out["bed_mm"] = bed
+    for key in ("nozzle_mm", "layer_mm", "min_wall_mm"):
+        out[key] = float(out[key])
+        if not out[key] > 0:
+            raise RecipeError(source, key, f"expected a positive length in mm, got {out[key]!r}")
+    out["overhang_deg"] = float(out["overhang_deg"])
+    if not 0 < out["overhang_deg"] < 90:
+        raise RecipeError(source, "overhang_deg", f"expected an angle from vertical in (0, 90) degrees, got {out['overhang_deg']!r}")
+    return out
+
+
+def resolve_material(name: str = "pla", source: str = "validate.material") -> dict[str, Any]:
+    """The material's figures: ``name``, ``density_g_cm3``, ``filament_mm`` (None for resin)."""
+    key = name.lower()
+    if key not in MATERIALS:
+        raise RecipeError(source, None, f"unknown material {name!r}; expected one of {sorted(MATERIALS)}")
+    return {"name": key, **MATERIALS[key]}
