@@ -1,0 +1,198 @@
+"""The printability checks on known-good and known-bad prints, against closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fabkit.errors import RecipeError
+from fabkit.report import specimens as S
+from fabkit.report.check_placement import check_fit, check_stability
+from fabkit.report.check_topology import check_degenerate, check_solid
+from fabkit.report.checks import MESH_CHECKS, run_checks
+from fabkit.report.limits import resolve_material, resolve_printer
+from fabkit.report.meshdata import PrintMesh
+
+FDM = resolve_printer("fdm")
+PLA = resolve_material("pla")
+
+
+def statuses(vertices, faces, printer=FDM):
+    run = run_checks(PrintMesh(vertices, faces), printer, PLA)
+    return {c["name"]: c for c in run.checks}, run
+
+
+def failing(checks):
+    return {name for name, c in checks.items() if c["status"] == "fail"}
+
+
+def polygon_area(radius, segments):
+    return 0.5 * segments * radius**2 * np.sin(2 * np.pi / segments)
+
+
+@pytest.mark.parametrize("make", [S.box, S.cylinder])
+def test_good_prints_pass_every_check(make):
+    checks, run = statuses(*make())
+    assert run.ok
+    assert {c["status"] for c in checks.values()} == {"pass"}
+    assert set(MESH_CHECKS) <= set(checks)
+
+
+def test_open_box_fails_solid_only_and_says_where():
+    checks, run = statuses(*S.open_box())
+    assert failing(checks) == {"solid"}
+    assert not run.ok
+    solid = checks["solid"]
+    assert solid["open_edges"] == 4  # the top rim of the box (its two top triangles removed)
+    assert "open edges at" in solid["message"] and "20.0)" in solid["message"]  # z of the rim
+    for name in ("thickness", "overhang", "islands", "stability"):
+        assert checks[name]["status"] == "warn" and "not checked" in checks[name]["message"]
+
+
+def test_overlapping_boxes_fail_intersections_only():
+    checks, _ = statuses(*S.overlapping(size=20.0, shift=10.0))
+    assert failing(checks) == {"intersections"}
+    inter = checks["intersections"]
+    np.testing.assert_allclose(inter["overlap_mm3"], 10.0 * 10.0 * 20.0, rtol=1e-4)  # the shared 10x10x20 block
+    assert "x 10.0..20.0" in inter["message"]
+    assert checks["solid"]["status"] == "warn" and checks["solid"]["bodies"] == 2
+
+
+def test_thin_wall_fails_thickness_only_with_the_wall_measured():
+    checks, _ = statuses(*S.thin_wall(wall=0.3))
+    assert failing(checks) == {"thickness"}
+    th = checks["thickness"]
+    np.testing.assert_allclose(th["value"], 0.3, atol=2e-3)
+    assert th["limit"] == FDM["min_wall_mm"]
+    assert "0.30 mm" in th["message"] and "y 4.8..5.2" in th["message"]  # where the wall stands
+
+
+def test_thin_wall_is_fine_for_resin_limits_when_thick_enough():
+    resin = resolve_printer("resin")
+    checks, _ = statuses(*S.thin_wall(wall=0.5), printer=resin)
+    assert checks["thickness"]["status"] == "pass"
+    checks, _ = statuses(*S.thin_wall(wall=0.5))
+    assert checks["thickness"]["status"] == "fail"
+
+
+def test_nozzle_override_turns_a_wall_under_two_widths_into_a_warning():
+    printer = resolve_printer("fdm", {"min_wall_mm": 0.5, "nozzle_mm": 0.6})
+    checks, _ = statuses(*S.thin_wall(wall=0.8), printer=printer)
+    assert checks["thickness"]["status"] == "warn"
+    assert "two extrusion widths (1.20 mm" in checks["thickness"]["message"]
+
+
+def test_floating_part_fails_overhang_and_islands_at_its_height():
+    checks, _ = statuses(*S.floating_part(gap=5.0))
+    assert failing(checks) == {"overhang", "islands"}
+    isl = checks["islands"]
+    assert isl["value"] == 1
+    island = isl["islands"][0]
+    np.testing.assert_allclose(island["z_mm"], 25.1)  # the first layer centre above z = 25
+    np.testing.assert_allclose([island["x_mm"], island["y_mm"], island["area_mm2"]], [10.0, 10.0, 100.0], rtol=1e-6)
+    assert "z 25.10 mm" in isl["message"]
+    np.testing.assert_allclose(checks["overhang"]["value"], 100.0, rtol=1e-6)  # the hovering box's underside
+    assert "z 25.0..25.0" in checks["overhang"]["message"]
+
+
+def test_mushroom_fails_overhang_only_with_the_cap_underside_area():
+    checks, _ = statuses(*S.mushroom(stem_radius=4.0, cap_radius=15.0))
+    assert failing(checks) == {"overhang"}
+    expected = polygon_area(15.0, 96) - polygon_area(4.0, 48)
+    np.testing.assert_allclose(checks["overhang"]["value"], expected, rtol=1e-3)
+    assert "z 20.0..20.0" in checks["overhang"]["message"]
+
+
+def test_overhang_limit_separates_a_steep_from_a_gentle_slope():
+    import manifold3d as m3
+
+    # a wedge: one face tilted 60 deg from vertical (normal 60 deg below horizontal would be 30 deg)
+    def wedge(angle_from_vertical):
+        h = 10.0
+        run = h * np.tan(np.radians(angle_from_vertical))
+        pts = np.array([[0, 0], [10, 0], [10 + run, h], [0, h]], float)
+        prism = m3.Manifold.extrude(m3.CrossSection([pts]), 10.0).rotate((90.0, 0.0, 0.0)).translate((0, 10.0, 0))
+        mesh = prism.to_mesh()
+        return np.asarray(mesh.vert_properties)[:, :3].astype(float), np.asarray(mesh.tri_verts).astype(np.int64)
+
+    steep, _ = statuses(*wedge(60.0))
+    gentle, _ = statuses(*wedge(30.0))
+    assert steep["overhang"]["status"] == "fail"
+    assert gentle["overhang"]["status"] == "pass"
+    np.testing.assert_allclose(steep["overhang"]["value"], 10.0 * 10.0 / np.cos(np.radians(60.0)), rtol=1e-4)
+
+
+def test_lifted_box_fails_fit_only():
+    checks, _ = statuses(*S.lifted(*S.box(), dz=3.0))
+    assert failing(checks) == {"fit"}
+    assert "z 3.000 mm" in checks["fit"]["message"] and "floats" in checks["fit"]["message"]
+
+
+def test_fit_against_the_bed_and_turning_the_part():
+    pm = PrintMesh(*S.box((200.0, 240.0, 10.0)))
+    found = check_fit(pm, FDM).entry
+    assert found["status"] == "pass" and found["turned"]
+    pm = PrintMesh(*S.box((260.0, 20.0, 10.0)))
+    found = check_fit(pm, FDM).entry
+    assert found["status"] == "fail" and "exceeds the bed" in found["message"]
+
+
+def test_leaning_tower_tips_over_by_the_closed_form_margin():
+    v, f = S.box((10.0, 10.0, 40.0))
+    v = v.copy()
+    v[:, 0] += 0.5 * v[:, 2]  # shear: the centre of mass moves to x = 5 + 0.5 * 20 = 15
+    found = check_stability(PrintMesh(v, f), FDM).entry
+    assert found["status"] == "fail"
+    np.testing.assert_allclose(found["value"], -5.0, atol=1e-9)
+    np.testing.assert_allclose(found["contact_area_mm2"], 100.0)
+    assert "(15.0, 5.0, 20.0)" in found["message"]
+
+
+def test_flipped_and_miswound_faces_fail_solid():
+    v, f = S.box()
+    found = check_solid(PrintMesh(v, f[:, ::-1]), FDM).entry
+    np.testing.assert_allclose(found["volume_mm3"], -8000.0)
+    assert found["status"] == "fail" and "not positive" in found["message"]
+    g = f.copy()
+    g[0] = g[0, ::-1]
+    found = check_solid(PrintMesh(v, g), FDM).entry
+    assert found["status"] == "fail" and found["inconsistent_edges"] == 3
+
+
+def test_degenerate_faces_and_edges_are_counted():
+    v = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0], [0, 1, 1e-7]], float)
+    f = np.array([[0, 1, 3], [0, 2, 1], [3, 1, 4]])  # [0,2,1] is collinear; edge 3-4 is 1e-7 mm long
+    found = check_degenerate(PrintMesh(v, f), FDM).entry
+    assert found["status"] == "fail"
+    assert found["zero_area_faces"] == 2 and found["zero_length_edges"] == 1
+    found = check_degenerate(PrintMesh(*S.box()), FDM).entry
+    assert found["status"] == "pass"
+
+
+def test_material_mass_follows_density():
+    v, f = S.box((30.0, 30.0, 2.0))  # thin slab: all shell, so the printed volume is the solid volume
+    run = run_checks(PrintMesh(v, f), FDM, resolve_material("petg"))
+    mat = {c["name"]: c for c in run.checks}["material"]
+    np.testing.assert_allclose(mat["estimate"]["printed_mm3"], 1800.0)
+    np.testing.assert_allclose(mat["value"], 1.8 * 1.27)
+    np.testing.assert_allclose(mat["estimate"]["filament_m"], 1800.0 / (np.pi * 0.875**2) / 1000)
+
+
+def test_printer_overrides_are_validated():
+    assert resolve_printer("fdm", {"layer_mm": 0.1})["layer_mm"] == 0.1
+    with pytest.raises(RecipeError, match="nozzle_size"):
+        resolve_printer("fdm", {"nozzle_size": 0.4})
+    with pytest.raises(RecipeError, match="bed_mm"):
+        resolve_printer("fdm", {"bed_mm": [200.0, 200.0]})
+    with pytest.raises(RecipeError, match="unknown printer profile"):
+        resolve_printer("sls")
+    with pytest.raises(RecipeError, match="unknown material"):
+        resolve_material("wood")
+
+
+def test_checks_do_not_mutate_their_input():
+    v, f = S.mushroom()
+    v0, f0 = v.copy(), f.copy()
+    run_checks(PrintMesh(v, f), FDM, PLA)
+    np.testing.assert_array_equal(v, v0)
+    np.testing.assert_array_equal(f, f0)
