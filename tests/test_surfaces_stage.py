@@ -1,0 +1,68 @@
+"""The surface stage: params round-trip through JSON, run returns the kind's mesh as an artifact;
+and, slow, every kind at its defaults (about 50 000 faces) against the closed forms."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import fabkit.hyperbolic as hb
+from fabkit import artifact as art_mod
+from fabkit.mesh import EDGE, IntrinsicMesh
+from fabkit.progress import NullProgress
+from fabkit.stages import surface as stage
+from fabkit.surfaces import annulus, cylinder, disk, geodesics, pseudosphere, strip
+
+
+def test_section_union_discriminates_kinds():
+    from pydantic import TypeAdapter
+
+    ta = TypeAdapter(stage.Section)
+    assert isinstance(ta.validate_python({"kind": "disk", "radius": 1.5}), disk.Section)
+    assert isinstance(ta.validate_python({"kind": "pseudosphere"}), pseudosphere.Section)
+    with pytest.raises(Exception):
+        ta.validate_python({"kind": "disk", "y_min": 0.5})
+
+
+@pytest.mark.parametrize(
+    "section",
+    [
+        disk.Section(radius=1.5, edge_length=0.2, rings=[1.0]),
+        pseudosphere.Section(y_min=0.8, y_max=2.0, edge_length=0.15),
+        cylinder.Section(core_length=2.0, width=0.5, edge_length=0.15),
+    ],
+)
+def test_run_round_trips_through_an_artifact(section, tmp_path):
+    recipe = SimpleNamespace(surface=section)
+    params = stage.params(recipe)
+    assert params["kind"] == section.kind and "edge_length" in params
+    art = stage.run(params, {}, NullProgress())
+    path = tmp_path / "surface.art"
+    art_mod.save(art, path)
+    mesh = IntrinsicMesh.from_artifact(art_mod.load(path))
+    for key in ("area", "boundary_length", "euler_characteristic", "edge_ratio_min", "edge_ratio_max", "min_angle_deg", "mesh_area"):
+        assert key in mesh.info
+    z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
+    e = mesh.springs[mesh.spring_kind == EDGE]
+    d = hb.quotient_distance(mesh.model, z[e[:, 0]], z[e[:, 1]], mesh.period, mesh.curvature)
+    np.testing.assert_allclose(d, mesh.rest[mesh.spring_kind == EDGE], rtol=1e-9)
+    # the same params give the same artifact, byte for byte
+    assert art_mod.to_bytes(stage.run(params, {}, NullProgress())) == art_mod.to_bytes(art)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mod", [disk, annulus, strip, pseudosphere, cylinder, geodesics], ids=lambda m: m.KIND)
+def test_defaults_against_closed_forms(mod):
+    sec = mod.Section()
+    mesh = mod.generate(sec)
+    info = mesh.info
+    assert 40_000 < len(mesh.faces) < 60_000
+    np.testing.assert_allclose(info["mesh_area"], mod.exact_area(sec), rtol=0.01)
+    np.testing.assert_allclose(info["mesh_boundary_length"], info["boundary_length"], rtol=0.01)
+    assert info["euler_characteristic"] == (0 if mod in (annulus, pseudosphere, cylinder) else 1)
+    assert 0.8 < info["edge_ratio_min"] and info["edge_ratio_max"] < 1.4
+    assert info["min_angle_deg"] > 35
+    z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
+    s = mesh.springs
+    d = hb.quotient_distance(mesh.model, z[s[:, 0]], z[s[:, 1]], mesh.period, mesh.curvature)
+    np.testing.assert_allclose(d, mesh.rest, rtol=1e-9)
