@@ -1,0 +1,177 @@
+"""What the print stands on: base kinds as a registry.
+
+Every kind takes the oriented model (a ``manifold3d.Manifold`` in mm whose
+lowest point is at z = 0) and returns a :class:`BasePlan`: how far to lift the
+model, the base body in print coordinates (or None), and the height at which
+struts that come down over the base end on it.
+
+The model always sinks ``overlap_mm`` into its base so that the union is one
+body (a model touching a plate at a single point would otherwise be a second
+part to a slicer).
+
+* ``plate``: a flat plate of ``base_height_mm`` under the convex hull of the
+  model's shadow, widened by ``base_margin_mm``;
+* ``pedestal``: a round foot (``foot_diameter_mm`` x ``base_height_mm``) and a
+  column (``column_diameter_mm``) rising ``column_height_mm`` above it and into
+  the model, under the model's area centroid (for disks and corals);
+* ``rim``: a flat ring under the lowest boundary: the shadow of the model's
+  bottom ``rim_probe_mm``, widened by ``base_margin_mm`` (for the pseudosphere
+  and the lantern standing on a boundary);
+* ``none``: nothing; the model stands on the bed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class BaseOptions:
+    """Dimensions of the base kinds, mm."""
+
+    base_height_mm: float = 2.0
+    base_margin_mm: float = 3.0
+    column_diameter_mm: float = 6.0
+    foot_diameter_mm: float = 30.0
+    column_height_mm: float = 10.0
+    rim_probe_mm: float = 1.0
+    overlap_mm: float = 0.4
+    circular_segments: int = 48
+
+
+@dataclass
+class BasePlan:
+    """The base chosen for a model.
+
+    Attributes
+    ----------
+    lift_mm : float
+        Height the model's lowest point is raised to.
+    part : manifold3d.Manifold or None
+        The base body, in print coordinates (its bottom at z = 0).
+    landing_z_mm : float
+        Struts coming down onto ``part`` from above end this far into it.
+    info : dict
+        Dimensions for the stage's report.
+    """
+
+    lift_mm: float
+    part: Any
+    landing_z_mm: float = 0.0
+    info: dict = None  # type: ignore[assignment]
+
+
+def _overlap(opt: BaseOptions) -> float:
+    return float(min(opt.overlap_mm, 0.5 * opt.base_height_mm))
+
+
+def _model_xy(model) -> np.ndarray:
+    mesh = model.to_mesh()
+    return np.asarray(mesh.vert_properties, np.float64)[:, :2]
+
+
+def _plate(model, opt: BaseOptions) -> BasePlan:
+    from manifold3d import CrossSection, JoinType
+
+    ov = _overlap(opt)
+    shadow = CrossSection.hull_points(_model_xy(model))
+    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments)
+    part = outline.extrude(opt.base_height_mm)
+    return BasePlan(
+        lift_mm=opt.base_height_mm - ov,
+        part=part,
+        landing_z_mm=opt.base_height_mm - ov,
+        info={"kind": "plate", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
+    )
+
+
+def _rim(model, opt: BaseOptions) -> BasePlan:
+    from manifold3d import CrossSection, FillRule, JoinType, Manifold
+
+    ov = _overlap(opt)
+    lo, hi = np.asarray(model.bounding_box()[:3]), np.asarray(model.bounding_box()[3:])
+    pad = 1.0
+    slab = Manifold.cube((hi[0] - lo[0] + 2 * pad, hi[1] - lo[1] + 2 * pad, opt.rim_probe_mm)).translate(
+        (lo[0] - pad, lo[1] - pad, lo[2] - 1e-3)
+    )
+    band = model ^ slab
+    shadow = CrossSection(band.project().to_polygons(), FillRule.Positive)
+    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments)
+    part = outline.extrude(opt.base_height_mm)
+    return BasePlan(
+        lift_mm=opt.base_height_mm - ov,
+        part=part,
+        landing_z_mm=opt.base_height_mm - ov,
+        info={"kind": "rim", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
+    )
+
+
+def _pedestal(model, opt: BaseOptions) -> BasePlan:
+    from manifold3d import Manifold
+
+    ov = _overlap(opt)
+    seg = opt.circular_segments
+    r_col = 0.5 * opt.column_diameter_mm
+    lift = opt.base_height_mm + opt.column_height_mm
+    mesh = model.to_mesh()
+    V = np.asarray(mesh.vert_properties, np.float64)[:, :3]
+    F = np.asarray(mesh.tri_verts, np.int64)
+    t = V[F]
+    area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    centroid = (area[:, None] * t.mean(axis=1)).sum(axis=0) / area.sum()
+    lo, hi = model.bounding_box()[2], model.bounding_box()[5]
+
+    def meets(xy) -> float | None:
+        probe = Manifold.cylinder(hi - lo + 2.0, r_col, r_col, seg).translate((xy[0], xy[1], lo - 1.0))
+        piece = model ^ probe
+        return None if piece.is_empty() else float(piece.bounding_box()[2])
+
+    axis = centroid[:2]
+    z_hit = meets(axis)
+    if z_hit is None:  # nothing above the centroid (a ring, a saddle): under the lowest point
+        axis = V[np.argmin(V[:, 2]), :2]
+        z_hit = meets(axis)
+    # In print coordinates the model is lifted by `lift`.
+    top = lift + (z_hit - lo) + ov
+    foot = Manifold.cylinder(opt.base_height_mm, 0.5 * opt.foot_diameter_mm, 0.5 * opt.foot_diameter_mm, seg)
+    column = Manifold.cylinder(top - opt.base_height_mm + ov, r_col, r_col, seg).translate(
+        (0.0, 0.0, opt.base_height_mm - ov)
+    )
+    part = (foot + column).translate((axis[0], axis[1], 0.0))
+    return BasePlan(
+        lift_mm=lift,
+        part=part,
+        landing_z_mm=opt.base_height_mm - ov,
+        info={
+            "kind": "pedestal",
+            "height_mm": opt.base_height_mm,
+            "column_xy_mm": [float(axis[0]), float(axis[1])],
+            "column_top_mm": float(top),
+            "overlap_mm": ov,
+        },
+    )
+
+
+def _none(model, opt: BaseOptions) -> BasePlan:
+    return BasePlan(lift_mm=0.0, part=None, landing_z_mm=0.0, info={"kind": "none"})
+
+
+#: Base kinds by recipe name (``support.base``).
+BASE_KINDS: dict[str, Callable[[Any, BaseOptions], BasePlan]] = {
+    "plate": _plate,
+    "pedestal": _pedestal,
+    "rim": _rim,
+    "none": _none,
+}
+
+
+def plan_base(kind: str, model, options: BaseOptions) -> BasePlan:
+    """Make the base ``kind`` for ``model`` (a Manifold, mm, lowest point z = 0)."""
+    try:
+        make = BASE_KINDS[kind]
+    except KeyError:
+        raise ValueError(f"unknown base kind {kind!r}; expected one of {sorted(BASE_KINDS)}") from None
+    return make(model, options)

@@ -1,0 +1,215 @@
+"""Support struts as geometry: where they go and what they look like.
+
+A strut holds one point of the model's underside. It is vertical: a short
+cone (the head) from a thin tip pushed ``tip_depth`` into the model down to a
+pillar, the pillar, and at the bottom one of
+
+* a foot cone on the bed (twice the pillar's diameter, for adhesion),
+* the pillar running ``overlap`` into the base,
+* an inverted head with a thin tip on the model below (when the model is in
+  the way).
+
+The thin tips break off; everything is unioned with the model by the caller
+in one ``Manifold.batch_boolean``.
+
+Support points (:func:`support_points`): faces steeper than ``overhang_deg``
+from the vertical and facing down, sampled one per ``spacing_mm`` cube of
+space (the face nearest the area centroid of the cube's overhang), and the
+mesh's local minima (vertices below all their neighbours), which need a strut
+whatever their slope.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fabkit.fab.orient import face_areas_normals, overhang_mask
+
+
+@dataclass(frozen=True)
+class StrutOptions:
+    """Strut dimensions, mm, and the sampling of support points."""
+
+    overhang_deg: float = 45.0
+    tip_mm: float = 0.4
+    pillar_mm: float = 1.0
+    spacing_mm: float = 4.0
+    head_mm: float = 1.5
+    min_gap_mm: float = 0.4
+    max_struts: int = 1000
+    circular_segments: int = 8
+
+
+@dataclass
+class SupportPoints:
+    """Where struts hold the model.
+
+    Attributes
+    ----------
+    points : (k, 3) float64, mm
+    kinds : (k,) int8
+        0 for an overhang sample, 1 for a local minimum.
+    dropped : int
+        Points beyond ``max_struts`` (the lowest are kept).
+    """
+
+    points: np.ndarray
+    kinds: np.ndarray
+    dropped: int = 0
+
+
+def _local_minima(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Indices of vertices strictly below all their edge neighbours."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    z = vertices[:, 2]
+    neigh_min = np.full(len(vertices), np.inf)
+    np.minimum.at(neigh_min, e[:, 0], z[e[:, 1]])
+    np.minimum.at(neigh_min, e[:, 1], z[e[:, 0]])
+    return np.flatnonzero(z < neigh_min)
+
+
+def _area_samples(
+    vertices: np.ndarray, faces: np.ndarray, area: np.ndarray, spacing_mm: float, max_samples: int = 400_000
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points spread over triangles, about 16 per ``spacing_mm`` square, at least one per face.
+
+    Large triangles (flat regions after simplification) get many points, so a
+    single big face is still sampled all over. The points come from a fixed
+    low-discrepancy sequence: the same mesh gives the same points.
+
+    Returns
+    -------
+    points : (s, 3) float64, mm
+    weight : (s,) float64, mm², the area each point stands for (sums to the total area)
+    """
+    density = 16.0 / spacing_mm**2
+    total = float(area.sum())
+    if total * density > max_samples:
+        density = max_samples / total
+    k = np.maximum(1, np.ceil(area * density)).astype(np.int64)
+    face = np.repeat(np.arange(len(faces)), k)
+    j = np.arange(len(face)) - np.repeat(np.cumsum(k) - k, k)  # index within its face
+    u = np.mod(0.5 + j * 0.7548776662466927, 1.0)  # R2 sequence
+    v = np.mod(0.5 + j * 0.5698402909980532, 1.0)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    single = k[face] == 1
+    u[single], v[single] = 1 / 3, 1 / 3  # one point: the centroid
+    t = vertices[faces[face]]
+    points = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    return points, (area / k)[face]
+
+
+def support_points(
+    vertices: np.ndarray, faces: np.ndarray, options: StrutOptions, rest_z_mm: float | None
+) -> SupportPoints:
+    """Choose the points of the model's underside that need a strut.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm, print coordinates (z up)
+    faces : (m, 3) int64, outward winding
+    options : StrutOptions
+    rest_z_mm : float or None
+        Height of what the model rests on (its lowest point on a plate or the
+        bed); points within ``min_gap_mm`` above it need no strut. None when
+        the model rests on nothing (a pedestal).
+
+    Returns
+    -------
+    SupportPoints
+    """
+    V = np.asarray(vertices, np.float64)
+    F = np.asarray(faces, np.int64)
+    area, normals = face_areas_normals(V, F)
+    floor = (rest_z_mm if rest_z_mm is not None else -np.inf) + options.min_gap_mm
+    down = overhang_mask(normals[:, 2], options.overhang_deg) & (V[F, 2].min(axis=1) > floor)
+    idx = np.flatnonzero(down)
+    pts, kinds, weight = [], [], []
+    if len(idx):
+        s = options.spacing_mm
+        samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=s)
+        cell = np.floor(samples / s).astype(np.int64)
+        _, group = np.unique(cell, axis=0, return_inverse=True)
+        group = group.reshape(-1)
+        n_groups = group.max() + 1
+        g_area = np.bincount(group, weights=sample_area, minlength=n_groups)
+        g_mean = np.column_stack(
+            [np.bincount(group, weights=sample_area * samples[:, k], minlength=n_groups) for k in range(3)]
+        ) / g_area[:, None]
+        d2 = ((samples - g_mean[group]) ** 2).sum(axis=1)
+        order = np.lexsort((d2, group))  # by group, nearest first
+        first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
+        keep = g_area[group[first]] >= 0.05 * s * s
+        for q in samples[first[keep]]:
+            pts.append(q)
+            kinds.append(0)
+            weight.append(q[2])
+    minima = _local_minima(V, F)
+    minima = minima[V[minima, 2] > floor]
+    existing = np.array(pts).reshape(-1, 3)
+    for v in minima:
+        p = V[v]
+        if len(existing) and np.min(np.linalg.norm(existing - p, axis=1)) < 0.5 * options.spacing_mm:
+            continue
+        pts.append(p)
+        kinds.append(1)
+        weight.append(p[2] - 1e6)  # minima first
+        existing = np.vstack([existing, p])
+    pts = np.array(pts, dtype=np.float64).reshape(-1, 3)
+    kinds = np.array(kinds, dtype=np.int8)
+    dropped = 0
+    if len(pts) > options.max_struts:
+        order = np.argsort(np.array(weight), kind="stable")[: options.max_struts]
+        dropped = len(pts) - options.max_struts
+        pts, kinds = pts[np.sort(order)], kinds[np.sort(order)]
+    return SupportPoints(points=pts, kinds=kinds, dropped=dropped)
+
+
+def _cone(z0: float, z1: float, r0: float, r1: float, xy, seg: int):
+    """Frustum from radius r0 at z0 up to r1 at z1, on the vertical through xy."""
+    from manifold3d import Manifold
+
+    return Manifold.cylinder(z1 - z0, r0, r1, seg).translate((float(xy[0]), float(xy[1]), float(z0)))
+
+
+def strut_parts(
+    top: np.ndarray, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4
+) -> list:
+    """The solids of one strut (a list of Manifolds, to be unioned by the caller).
+
+    Parameters
+    ----------
+    top : (3,) float64, mm
+        The supported point on the model's underside.
+    bottom_z : float, mm
+        Where the strut ends: 0 on the bed, the base's top, or the model below.
+    bottom : {"bed", "base", "model"}
+    overlap_mm : float
+        How far the pillar runs into the base.
+    """
+    seg = options.circular_segments
+    r_tip, r_pil = 0.5 * options.tip_mm, 0.5 * options.pillar_mm
+    depth = 0.5 * options.tip_mm  # tips sink this far into the model
+    xy = top[:2]
+    z_top = float(top[2])
+    length = z_top - bottom_z
+    head = min(options.head_mm, 0.5 * length) if bottom == "model" else min(options.head_mm, length)
+    parts = [_cone(z_top - head, z_top + depth, r_pil, r_tip, xy, seg)]
+    z_pillar_top = z_top - head
+    if bottom == "bed":
+        foot_h = min(options.pillar_mm, max(z_pillar_top, 0.0))
+        if foot_h > 0:
+            parts.append(_cone(0.0, foot_h, options.pillar_mm, r_pil, xy, seg))
+        z_pillar_bottom = foot_h
+    elif bottom == "base":
+        z_pillar_bottom = bottom_z - overlap_mm
+    else:  # model below: an inverted head with its tip in the model
+        low_head = head
+        parts.append(_cone(bottom_z - depth, bottom_z + low_head, r_tip, r_pil, xy, seg))
+        z_pillar_bottom = bottom_z + low_head
+    if z_pillar_top - z_pillar_bottom > 1e-3:
+        parts.append(_cone(z_pillar_bottom, z_pillar_top, r_pil, r_pil, xy, seg))
+    return parts

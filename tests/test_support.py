@@ -1,0 +1,229 @@
+"""The support stage: orientation, base kinds, struts; one manifold body standing on z = 0."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fabkit.artifact import Artifact
+from fabkit.errors import StageFailed
+from fabkit.fab.base import BaseOptions
+from fabkit.fab.intersect import intersecting_pairs
+from fabkit.fab.struts import StrutOptions
+from fabkit.fab.support import StandOptions, stand
+from fabkit.mesh import Solid
+from fabkit.progress import NullProgress
+from fabkit.stages import support as stage
+
+
+def _solid(man, labels_by_z: float | None = None, names=None) -> Solid:
+    me = man.to_mesh()
+    V = np.asarray(me.vert_properties, np.float64)[:, :3]
+    F = np.asarray(me.tri_verts, np.int64)
+    labels = None
+    if labels_by_z is not None:
+        labels = (V[F].mean(axis=1)[:, 2] > labels_by_z).astype(np.int32)
+    info = {"label_names": names} if names else {}
+    return Solid(V, F, face_labels=labels, info=info)
+
+
+@pytest.fixture(scope="module")
+def mushroom() -> Solid:
+    """A cap (radius 15, 4 high) on a stem (radius 4, 12 high): the cap's underside overhangs."""
+    import manifold3d as m
+
+    cap = m.Manifold.cylinder(4, 15, 15, 48).translate((0, 0, 12))
+    stem = m.Manifold.cylinder(13, 4, 4, 32)
+    return _solid(cap + stem, labels_by_z=12.5, names=["stem", "cap"])
+
+
+@pytest.fixture(scope="module")
+def tube() -> Solid:
+    """A tube (radii 10 and 8, 20 high) flaring to radius 14 at the top: stands on its rim."""
+    import manifold3d as m
+
+    outer = m.Manifold.cylinder(20, 10, 14, 48)
+    inner = m.Manifold.cylinder(20.2, 8, 12.1, 48).translate((0, 0, -0.1))
+    return _solid(outer - inner)
+
+
+def check_body(s: Solid, self_intersections: bool = False) -> "object":
+    """Assert what the stage promises of every output; returns the manifold.
+
+    The self-intersection test is optional: it takes seconds on meshes with
+    long thin triangles (plates, struts).
+    """
+    import manifold3d as m
+
+    man = m.Manifold(
+        m.Mesh(vert_properties=s.vertices.astype(np.float32), tri_verts=s.faces.astype(np.uint32))
+    )
+    assert man.status() == m.Error.NoError
+    assert len(man.decompose()) == 1
+    assert s.vertices[:, 2].min() == 0.0
+    if self_intersections:
+        assert len(intersecting_pairs(s.vertices, s.faces)) == 0
+    assert len(s.face_labels) == len(s.faces)
+    return man
+
+
+@pytest.mark.parametrize("base", ["plate", "pedestal", "rim", "none"])
+def test_mushroom_gets_struts_and_stays_one_body(mushroom, base):
+    opts = StandOptions(base=base, supports="auto", orient="none")
+    s = stand(mushroom, opts)
+    man = check_body(s)
+    assert s.info["supports"] >= 10
+    assert s.info["overhang_area_mm2"]["before"] > 600
+    # struts reach every 4 mm cube of the overhang: little is left unsupported
+    assert s.info["overhang_area_mm2"]["unsupported"] < 0.1 * s.info["overhang_area_mm2"]["before"]
+    assert man.volume() > np.pi * (15**2 * 4 + 4**2 * 12) * 0.98
+    names = s.info["label_names"]
+    assert names[:2] == ["stem", "cap"] and names[-1] == "supports"
+    assert ("base" in names) == (base != "none")
+    # the model's faces keep their labels; the base and supports get their own
+    counts = np.bincount(s.face_labels, minlength=len(names))
+    assert (counts > 0).all()
+    cap_faces = s.face_labels == 1
+    assert s.vertices[s.faces[cap_faces], 2].min() >= s.vertices[s.faces[s.face_labels == 0], 2].min()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("base", ["plate", "pedestal", "rim", "none"])
+def test_struts_and_base_do_not_self_intersect(mushroom, base):
+    s = stand(mushroom, StandOptions(base=base, supports="auto", orient="none"))
+    check_body(s, self_intersections=True)
+
+
+def test_struts_start_under_the_overhang_and_reach_down(mushroom):
+    s = stand(mushroom, StandOptions(base="none", supports="auto", orient="none"))
+    strut = s.face_labels == s.info["label_names"].index("supports")
+    zs = s.vertices[s.faces[strut], 2]
+    r = np.linalg.norm(s.vertices[s.faces[strut]][..., :2], axis=-1)
+    assert zs.min() == 0.0  # on the bed
+    # the cap's underside is at 12 (the stem stands on z = 0); tips sink 0.2 mm into it
+    assert zs.max() == pytest.approx(12.0 + 0.2, abs=1e-3)
+    assert r.max() <= 15.0 + 1.0  # under the cap (feet are 2 pillar diameters wide)
+    assert s.info["supports_landing"]["bed"] == s.info["supports"]
+
+
+def test_no_base_no_supports_is_the_input_moved(mushroom):
+    s = stand(mushroom, StandOptions(base="none", supports="none", orient="none"))
+    check_body(s)
+    assert len(s.faces) == len(mushroom.faces)
+    np.testing.assert_allclose(np.sort(s.vertices[:, 2]), np.sort(mushroom.vertices[:, 2] - mushroom.vertices[:, 2].min()), atol=1e-5)
+    np.testing.assert_array_equal(np.bincount(s.face_labels), np.bincount(mushroom.face_labels))
+    assert s.info["supports"] == 0 and s.info["label_names"] == ["stem", "cap"]
+
+
+def test_input_is_not_modified(mushroom):
+    before = (mushroom.vertices.copy(), mushroom.faces.copy(), mushroom.face_labels.copy(), dict(mushroom.info))
+    stand(mushroom, StandOptions(base="plate", supports="auto", orient="auto"))
+    np.testing.assert_array_equal(mushroom.vertices, before[0])
+    np.testing.assert_array_equal(mushroom.faces, before[1])
+    np.testing.assert_array_equal(mushroom.face_labels, before[2])
+    assert mushroom.info == before[3]
+
+
+def test_auto_orientation_flips_the_mushroom_and_needs_no_struts(mushroom):
+    s = stand(mushroom, StandOptions(base="plate", supports="auto", orient="auto"))
+    check_body(s)
+    R = np.array(s.info["orientation"]["matrix"])
+    np.testing.assert_allclose(R @ [0, 0, 1], [0, 0, -1], atol=1e-6)
+    assert s.info["supports"] == 0
+    assert s.info["overhang_area_mm2"]["before"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_orientation_in_degrees(mushroom):
+    s = stand(mushroom, StandOptions(base="none", supports="none", orient=(90.0, 0.0, 0.0)))
+    check_body(s)
+    ext = s.info["extents_mm"]
+    # stem along -y after 90 degrees about x: the print is 30 (cap) by 16 (height) by 30
+    np.testing.assert_allclose(ext, [30.0, 16.0, 30.0], atol=0.1)
+    np.testing.assert_allclose(s.info["orientation"]["euler_deg"], [90.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_plate_is_under_the_shadow_and_the_model_sinks_into_it(mushroom):
+    bo = BaseOptions(base_height_mm=2.0, base_margin_mm=3.0)
+    s = stand(mushroom, StandOptions(base="plate", supports="none", orient="none", base_options=bo))
+    check_body(s)
+    info = s.info["base"]
+    # convex hull of the 48-gon of radius 15, widened by 3 mm: close to a disk of radius 18
+    assert info["area_mm2"] == pytest.approx(np.pi * 18**2, rel=0.01)
+    # the model's faces inside the plate are gone: what remains starts at the plate's top
+    model = s.face_labels < 2
+    assert s.vertices[s.faces[model], 2].min() == pytest.approx(2.0, abs=1e-4)
+    assert info["overlap_mm"] > 0
+    assert s.info["extents_mm"][2] == pytest.approx(16.0 + 2.0 - info["overlap_mm"], abs=1e-4)
+
+
+def test_pedestal_column_reaches_the_model(mushroom):
+    bo = BaseOptions(base_height_mm=2.0, column_height_mm=10.0, column_diameter_mm=5.0, foot_diameter_mm=25.0)
+    s = stand(mushroom, StandOptions(base="pedestal", supports="none", orient="none", base_options=bo))
+    man = check_body(s)  # one body: the column has merged into the stem
+    model = s.face_labels < 2
+    assert s.vertices[s.faces[model], 2].min() == pytest.approx(12.0, abs=1e-4)
+    assert s.info["extents_mm"][2] == pytest.approx(12.0 + 16.0, abs=1e-4)
+    assert s.info["extents_mm"][0] == pytest.approx(30.0, abs=1e-3)  # the cap is wider than the 25 mm foot
+    col = np.pi * 2.5**2
+    expected = np.pi * (15**2 * 4 + 4**2 * 12) + np.pi * 12.5**2 * 2 + col * 10
+    assert man.volume() == pytest.approx(expected, rel=0.02)
+
+
+def test_rim_is_a_ring_under_the_lowest_boundary(tube):
+    bo = BaseOptions(base_height_mm=1.5, base_margin_mm=2.0, rim_probe_mm=0.5)
+    s = stand(tube, StandOptions(base="rim", supports="none", orient="none", base_options=bo))
+    check_body(s)
+    # the tube's foot is the annulus between radii 8 and 10; widened by 2 mm: 6 to 12
+    area = s.info["base"]["area_mm2"]
+    assert area == pytest.approx(np.pi * (12**2 - 6**2), rel=0.03)
+    # nothing of the ring inside radius 6 - 0.1 mm: the tube stays open
+    base = s.face_labels == s.info["label_names"].index("base")
+    r = np.linalg.norm(s.vertices[s.faces[base]][..., :2], axis=-1)
+    assert r.min() > 5.9 and r.max() < 12.1
+
+
+def test_stage_run_returns_a_solid_artifact(mushroom):
+    params = stage.params(type("R", (), {"support": stage.Section(orient="none", base="plate")})())
+    art = stage.run(params, {"simplify": mushroom.to_artifact()}, NullProgress())
+    assert isinstance(art, Artifact)
+    s = Solid.from_artifact(art)
+    check_body(s)
+    for key in ("orientation", "base", "supports", "overhang_area_mm2", "contact_area_mm2", "extents_mm", "label_names"):
+        assert key in s.info
+    assert s.info["supports"] > 0  # supports default to auto
+
+
+def test_section_refuses_bad_values():
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError):
+        stage.Section(base="raft")
+    with pytest.raises(ValidationError):
+        stage.Section(orient=[0, 90])
+    with pytest.raises(ValidationError):
+        stage.Section(overhang_deg=90)
+    assert stage.Section(orient=[0, 90, 0]).orient == [0.0, 90.0, 0.0]
+
+
+def test_open_mesh_is_refused():
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2]])  # one face missing
+    with pytest.raises(StageFailed, match="not a closed manifold"):
+        stand(Solid(V, F), StandOptions(base="none", supports="none", orient="none"))
+
+
+def test_local_minimum_gets_a_strut():
+    """A cone hanging tip-down over a plate: no face overhangs at 45 degrees, but the tip needs holding."""
+    import manifold3d as m
+
+    cone = m.Manifold.cylinder(10, 0.0, 8.0, 32).translate((0, 0, 5))  # sides 38.7 degrees from vertical
+    block = m.Manifold.cube((4, 4, 30)).translate((20, -2, 0))
+    arm = m.Manifold.cube((24, 4, 3)).translate((0, -2, 14))
+    solid = _solid(cone + block + arm)
+    lo, hi = solid.vertices.min(axis=0), solid.vertices.max(axis=0)
+    tip_xy = -0.5 * (lo[:2] + hi[:2])  # the tip (0, 0) once the print is centred
+    s = stand(solid, StandOptions(base="plate", supports="auto", orient="none"))
+    check_body(s)
+    strut = s.face_labels == s.info["label_names"].index("supports")
+    xy = s.vertices[s.faces[strut]][..., :2].reshape(-1, 2)
+    assert np.min(np.linalg.norm(xy - tip_xy, axis=1)) < 0.5
