@@ -1,0 +1,260 @@
+"""Meshing a patch of a tiling: one prototype mesh per tile type, moved onto every tile.
+
+A prototype tile (a convex geodesic polygon) is meshed in the chart of its
+centre (Klein / gnomonic / flat, where its edges are straight):
+
+* each edge gets ``round(length / edge_length)`` segments, equally spaced
+  along the geodesic (a set that is the same read from either end, so two
+  tiles sharing an edge get the same points);
+* the interior gets a triangular lattice of spacing ``edge_length`` laid in
+  the tangent plane at the centre and carried by the exponential map, keeping
+  the points at least half a spacing inside;
+* the points are Delaunay-triangulated in the chart and the interior points
+  are relaxed a few times (each to the mean of its neighbours, in normal
+  coordinates about the centre), re-triangulating after each step.
+
+The edge points are moved outward by a hair (1e-7 of the chart's size) before
+triangulating, which makes the polygon strictly convex: every hull edge is a
+Delaunay edge, so every tile edge segment is a mesh edge, whatever the tile's
+angles. The hair changes only the combinatorics; the points stay exactly on
+the geodesics. All tiles of a type are congruent, so the prototype mesh is
+moved onto each by the tile's group element (faces reversed for the
+orientation-reversing ones) and the points on shared edges are merged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fabkit.surfaces._tiling_group import _normalise, cluster
+from fabkit.surfaces._tiling_patch import Patch
+from fabkit.surfaces._tiling_space import Space
+
+_BULGE = 1e-7
+_RELAX_STEPS = 6
+
+
+@dataclass
+class TileMesh:
+    """The mesh of one prototype tile.
+
+    Attributes
+    ----------
+    points : (n, 3) float64, ambient points; the first ``n_corners`` are the corners
+    faces : (m, 3) int64, counter-clockwise
+    boundary : (b,) int64, the boundary points in counter-clockwise order from corner 0
+    n_boundary : int, points ``0 .. n_boundary - 1`` are on the tile's edges
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+    boundary: np.ndarray
+    n_boundary: int
+
+
+def segments(length: float, edge_length: float) -> int:
+    """Number of segments of a tile edge of ``length``: ``round(length / edge_length)``, at least 1.
+
+    The length is rounded to 1e-9 first, so that equal edges computed in
+    different tiles get the same count.
+    """
+    return max(1, int(np.floor(round(length, 9) / edge_length + 0.5)))
+
+
+def _log_chart(space: Space, k: np.ndarray) -> np.ndarray:
+    """Chart (..., 2) to normal coordinates about the origin (azimuthal equidistant)."""
+    rho = np.hypot(k[..., 0], k[..., 1])
+    if space.K == 0:
+        return k
+    r = np.arctanh(np.minimum(rho, 1 - 1e-16)) if space.K < 0 else np.arctan(rho)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(rho > 0, r / np.where(rho > 0, rho, 1.0), 1.0)
+    return k * f[..., None]
+
+
+def _exp_chart(space: Space, w: np.ndarray) -> np.ndarray:
+    """Normal coordinates (..., 2) about the origin to the chart."""
+    return space.chart(space.exp(w))
+
+
+def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length: float) -> TileMesh:
+    """Mesh one convex geodesic polygon to ``edge_length``.
+
+    Parameters
+    ----------
+    space : Space
+    corners : (n, 3) float64, counter-clockwise
+    centre : (3,) float64, a point inside
+    edge_length : float, intrinsic units
+
+    Returns
+    -------
+    TileMesh
+    """
+    from scipy.spatial import Delaunay
+
+    h = float(edge_length)
+    n = len(corners)
+    M = space.to_origin(centre)
+    Minv = space.inverse(M)
+    loc = _normalise(space, corners @ M.T)
+    bpts = [loc[i] for i in range(n)]
+    bidx = []  # boundary order
+    for i in range(n):
+        a, b = loc[i], loc[(i + 1) % n]
+        m = segments(float(space.distance(a, b)), h)
+        bidx.append(i)
+        if m > 1:
+            pts = space.lerp(a, b, np.arange(1, m) / m)
+            bidx.extend(range(len(bpts), len(bpts) + m - 1))
+            bpts.extend(_normalise(space, pts))
+    bpts = np.asarray(bpts)
+    boundary = np.asarray(bidx, np.int64)
+    nb = len(bpts)
+    kb = space.chart(bpts)
+    # bulged copy for the triangulation: edge points pushed outward by a hair
+    kb_bulged = kb.copy()
+    scale = float(np.max(np.abs(kb)))
+    order = boundary.tolist()
+    corner_pos = [order.index(i) for i in range(n)] + [len(order)]
+    for i in range(n):
+        run = order[corner_pos[i] + 1 : corner_pos[i + 1]]
+        if not run:
+            continue
+        A, B = kb[i], kb[(i + 1) % n]
+        d = B - A
+        normal = np.array([d[1], -d[0]]) / np.hypot(*d)  # outward for a counter-clockwise polygon
+        t = np.arange(1, len(run) + 1) / (len(run) + 1)
+        kb_bulged[run] += (_BULGE * scale * t * (1 - t))[:, None] * normal
+    lines = [space.line(loc[i], loc[(i + 1) % n]) for i in range(n)]
+    # interior lattice in normal coordinates
+    R = float(np.max(space.distance(space.origin, loc))) + h
+    rows = np.arange(-np.ceil(R / (h * np.sqrt(3) / 2)), np.ceil(R / (h * np.sqrt(3) / 2)) + 1)
+    cols = np.arange(-np.ceil(R / h) - 1, np.ceil(R / h) + 2)
+    jj, ii = np.meshgrid(rows, cols, indexing="ij")
+    w = np.stack([(ii + 0.5 * (jj % 2)) * h, jj * h * np.sqrt(3) / 2], -1).reshape(-1, 2)
+    w = w[np.hypot(w[:, 0], w[:, 1]) <= R]
+    inside = _inside(space, lines, space.exp(w), 0.5 * h)
+    w = w[inside]
+    if len(w) == 0:
+        w = np.zeros((1, 2))  # at least the centre, so that no triangle joins three points of one edge
+    wb = _log_chart(space, kb)
+    for _ in range(_RELAX_STEPS):
+        tri = Delaunay(np.concatenate([kb_bulged, _exp_chart(space, w)]))
+        nbrs = _neighbour_mean(tri.simplices, np.concatenate([wb, w]))
+        moved = nbrs[nb:]
+        ok = _inside(space, lines, space.exp(moved), 0.25 * h)
+        w = np.where(ok[:, None], moved, w)
+    ki = _exp_chart(space, w)
+    tri = Delaunay(np.concatenate([kb_bulged, ki]))
+    faces = tri.simplices.astype(np.int64)
+    kall = np.concatenate([kb, ki])
+    faces = _orient_ccw(kall, faces)
+    _check_tile(kall, faces, boundary, nb, kb)
+    pts = np.concatenate([bpts, space.exp(w)])
+    pts = _normalise(space, pts @ Minv.T)
+    return TileMesh(points=pts, faces=faces, boundary=boundary, n_boundary=nb)
+
+
+def _inside(space: Space, lines, X: np.ndarray, margin: float) -> np.ndarray:
+    ok = np.ones(len(X), bool)
+    for l in lines:
+        ok &= space.signed_distance(l, X) >= margin
+    return ok
+
+
+def _neighbour_mean(faces: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    n = len(pos)
+    s = np.zeros_like(pos)
+    np.add.at(s, e[:, 0], pos[e[:, 1]])
+    np.add.at(s, e[:, 1], pos[e[:, 0]])
+    deg = np.bincount(e.ravel(), minlength=n)
+    return s / np.maximum(deg, 1)[:, None]
+
+
+def _signed_area2(k: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    a, b, c = k[faces[:, 0]], k[faces[:, 1]], k[faces[:, 2]]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
+def _orient_ccw(k: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    flip = _signed_area2(k, faces) < 0
+    faces = faces.copy()
+    faces[flip] = faces[flip][:, ::-1]
+    return faces
+
+
+def _check_tile(k: np.ndarray, faces: np.ndarray, boundary: np.ndarray, nb: int, kb: np.ndarray) -> None:
+    """The triangulation covers the polygon once, uses every point and joins consecutive boundary points."""
+    if len(np.unique(faces)) != len(k):
+        raise RuntimeError("tile mesh: a point was left out of the triangulation")
+    area = 0.5 * _signed_area2(k, faces)
+    poly = kb[boundary]
+    poly_area = 0.5 * np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    if np.any(area <= 1e-14 * poly_area) or abs(area.sum() - poly_area) > 1e-9 * poly_area:
+        raise RuntimeError("tile mesh: the triangulation does not cover the tile exactly once")
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    have = set(map(tuple, e.tolist()))
+    for a, b in zip(boundary, np.roll(boundary, -1)):
+        if (min(a, b), max(a, b)) not in have:
+            raise RuntimeError("tile mesh: a tile edge segment is not a mesh edge")
+
+
+@dataclass
+class PatchMesh:
+    """The assembled mesh of a patch.
+
+    Attributes
+    ----------
+    points : (n, 3) float64, ambient
+    faces : (m, 3) int64, counter-clockwise
+    face_type : (m,) int32, tile type per face
+    face_tile : (m,) int32, tile index per face
+    tile_edge_segments : (s, 2) int64, mesh edges lying on tile edges (sorted pairs)
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+    face_type: np.ndarray
+    face_tile: np.ndarray
+    tile_edge_segments: np.ndarray
+
+
+def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
+    """Mesh every tile of ``patch`` and merge the points of shared edges."""
+    space = patch.pattern.space
+    protos = [mesh_tile(space, t.corners, t.centre, edge_length) for t in patch.pattern.types]
+    pts, faces, ftype, ftile, segs, is_b = [], [], [], [], [], []
+    offset = 0
+    for i, (M, t) in enumerate(zip(patch.matrices, patch.tile_type)):
+        pm = protos[t]
+        X = _normalise(space, pm.points @ M.T)
+        f = pm.faces if np.linalg.det(M) > 0 else pm.faces[:, ::-1]
+        pts.append(X)
+        faces.append(f + offset)
+        ftype.append(np.full(len(f), t, np.int32))
+        ftile.append(np.full(len(f), i, np.int32))
+        segs.append(np.stack([pm.boundary, np.roll(pm.boundary, -1)], -1) + offset)
+        b = np.zeros(len(X), bool)
+        b[: pm.n_boundary] = True
+        is_b.append(b)
+        offset += len(X)
+    pts = np.concatenate(pts)
+    faces = np.concatenate(faces)
+    is_b = np.concatenate(is_b)
+    # merge the boundary points of neighbouring tiles
+    bidx = np.flatnonzero(is_b)
+    labels, first = cluster(pts[bidx], 1e-6 * edge_length)
+    new_id = np.empty(len(pts), np.int64)
+    n_b = len(first)
+    new_id[bidx] = labels
+    interior = np.flatnonzero(~is_b)
+    new_id[interior] = n_b + np.arange(len(interior))
+    points = np.concatenate([pts[bidx[first]], pts[interior]])
+    faces = new_id[faces]
+    segs = np.unique(np.sort(new_id[np.concatenate(segs)], axis=1), axis=0)
+    return PatchMesh(points, faces, np.concatenate(ftype), np.concatenate(ftile), segs)
