@@ -298,7 +298,7 @@ def test_generation_refuses_what_it_cannot_mesh():
     with pytest.raises(StageFailed, match="y_max"):
         pseudosphere.generate(pseudosphere.Section(y_min=1, y_max=100, edge_length=0.05))
     with pytest.raises(StageFailed, match="surface.mesh"):
-        strip.generate(strip.Section(mesh="quad"))
+        annulus.generate(annulus.Section(mesh="quad"))
     with pytest.raises(StageFailed, match="curvature"):
         strip.generate(strip.Section(curvature=0))
 

@@ -64,7 +64,8 @@ def _default_edge(section) -> float:
 
 
 def estimate_faces(section) -> int:
-    """Faces the section's mesh will have, about: area / area of an equilateral triangle of the edge length.
+    """Faces the section's mesh will have, about: area / area of an equilateral triangle of the edge length
+    (for ``mesh: quad``, two faces per square of side the edge length).
 
     For kinds without a closed-form area (a user mesh) the module may provide
     its own ``estimate_faces(section)``, which is used instead.
@@ -75,7 +76,10 @@ def estimate_faces(section) -> int:
     from fabkit.hyperbolic import equilateral_triangle_area
 
     curvature = getattr(section, "curvature", -1)
-    tri = float(equilateral_triangle_area(_default_edge(section), curvature))
+    e = _default_edge(section)
+    if getattr(section, "mesh", "triangle") == "quad":
+        return int(round(2 * mod.exact_area(section) / e**2))
+    tri = float(equilateral_triangle_area(e, curvature))
     return int(round(mod.exact_area(section) / tri))
 
 

@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from fabkit.mesh import BEND, EDGE, IntrinsicMesh
+from fabkit.mesh import BEND, EDGE, SHEAR, IntrinsicMesh
 from fabkit.stages._section import SectionModel
 
 #: Faces the default region of each kind is sized for.
@@ -36,8 +36,9 @@ class CommonSection(SectionModel):
     )
     mesh: Literal["triangle", "quad"] = Field(
         default="triangle",
-        description="triangle: near-equilateral triangles with bending springs; "
-        "quad: not available for this kind yet",
+        description="triangle: near-equilateral triangles, a bending spring across every interior edge; "
+        "quad: a coordinate grid (strip, cylinder, pseudosphere) with shear springs on both diagonals "
+        "and bending springs two cells apart; cells then stretch across the rows",
     )
     curvature: Literal[-1, 0, 1] = Field(
         default=-1, description="Gaussian curvature of the plane the region lies in: -1 hyperbolic, 0 flat, +1 unit sphere"
@@ -50,6 +51,7 @@ def resolved_edge(section, default: float) -> float:
 
 
 def require_triangle(section, kind: str) -> None:
+    """Refuse ``mesh: quad`` for kinds that mesh with triangles only."""
     if section.mesh != "triangle":
         from fabkit.errors import StageFailed
 
@@ -222,5 +224,103 @@ def finish(
         period=period,
         face_labels=face_labels,
         label_names=list(label_names) if label_names else ["surface"],
+        info=info,
+    )
+
+
+def finish_quads(
+    z: np.ndarray,
+    quads: np.ndarray,
+    bends: np.ndarray,
+    *,
+    model: str,
+    curvature: float,
+    edge_length: float,
+    area: float,
+    boundary_length: float,
+    period: dict | None = None,
+    extra_info: dict | None = None,
+) -> IntrinsicMesh:
+    """Like :func:`finish`, for a quad grid.
+
+    Faces are the quads split along their ``0-2`` diagonal; springs are the quad
+    sides (EDGE), both diagonals (SHEAR) and ``bends`` (BEND, pairs two cells apart).
+
+    Parameters
+    ----------
+    quads : (q, 4) int64, corners in cyclic order (any orientation)
+    bends : (b, 2) int64
+    """
+    from fabkit.hyperbolic import quotient_distance, triangle_area
+
+    quads = np.asarray(quads, np.int64).copy()
+    a = z[quads[:, 0]]
+    b = unwrap(a, z[quads[:, 1]], model, curvature, period)
+    c = unwrap(a, z[quads[:, 2]], model, curvature, period)
+    flip = ((b - a) * np.conj(c - a)).imag > 0
+    quads[flip] = quads[flip][:, ::-1]
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+
+    sides = np.stack([quads, np.roll(quads, -1, axis=1)], -1).reshape(-1, 2)
+    edges, inv, counts = np.unique(np.sort(sides, axis=1), axis=0, return_inverse=True, return_counts=True)
+    if counts.max(initial=0) > 2:
+        raise AssertionError(f"non-manifold quad mesh: a side is shared by {counts.max()} quads")
+    diagonals = np.concatenate([quads[:, [0, 2]], quads[:, [1, 3]]])
+    springs = np.concatenate([edges, diagonals, bends])
+    kinds = np.concatenate(
+        [np.full(len(edges), EDGE, np.int8), np.full(len(diagonals), SHEAR, np.int8), np.full(len(bends), BEND, np.int8)]
+    )
+    rest = quotient_distance(model, z[springs[:, 0]], z[springs[:, 1]], period, curvature)
+    le = rest[: len(edges)]
+    side = le[inv.ravel()].reshape(-1, 4)  # side k joins corners k and k+1
+    diag = rest[len(edges) : len(edges) + len(diagonals)]
+    d02, d13 = diag[: len(quads)], diag[len(quads) :]
+    # corner k between sides k-1 and k, opposite the diagonal joining its neighbours
+    ang = np.concatenate(
+        [
+            triangle_angles(d13, side[:, 3], side[:, 0], curvature)[:, :1],
+            triangle_angles(d02, side[:, 0], side[:, 1], curvature)[:, :1],
+            triangle_angles(d13, side[:, 1], side[:, 2], curvature)[:, :1],
+            triangle_angles(d02, side[:, 2], side[:, 3], curvature)[:, :1],
+        ],
+        axis=1,
+    )
+    fa = z[faces[:, 0]]
+    face_area = triangle_area(
+        model,
+        fa,
+        unwrap(fa, z[faces[:, 1]], model, curvature, period),
+        unwrap(fa, z[faces[:, 2]], model, curvature, period),
+        curvature,
+    )
+    n_tri_edges = len(edges) + len(quads)  # each quad adds its split diagonal
+    info = {
+        "area": float(area),
+        "boundary_length": float(boundary_length),
+        "mesh_area": float(face_area.sum()),
+        "mesh_boundary_length": float(le[counts == 1].sum()),
+        "euler_characteristic": int(len(z) - n_tri_edges + len(faces)),
+        "edge_length": float(edge_length),
+        "edge_ratio_min": float(le.min() / edge_length),
+        "edge_ratio_max": float(le.max() / edge_length),
+        "min_angle_deg": float(np.degrees(ang.min())),
+        "max_angle_deg": float(np.degrees(ang.max())),
+        "n_vertices": int(len(z)),
+        "n_faces": int(len(faces)),
+        "n_quads": int(len(quads)),
+        "n_edges": int(len(edges)),
+        "n_boundary_edges": int((counts == 1).sum()),
+    }
+    if extra_info:
+        info.update(extra_info)
+    return IntrinsicMesh(
+        uv=np.stack([z.real, z.imag], -1),
+        faces=faces,
+        springs=springs,
+        rest=rest,
+        spring_kind=kinds,
+        model=model,
+        curvature=float(curvature),
+        period=period,
         info=info,
     )

@@ -150,3 +150,35 @@ def closed_row_params(counts: np.ndarray) -> list[np.ndarray]:
             phase = (phase + 0.5 / max(int(counts[k - 1]), 1)) % 1.0
         out.append((phase + np.arange(n) / n) % 1.0 if n > 1 else np.zeros(1))
     return out
+
+
+def grid_quads(n_rows: int, n_cols: int, closed: bool) -> np.ndarray:
+    """Quads of a grid of ``n_rows`` rows of ``n_cols`` vertices (vertex ``i * n_cols + j``).
+
+    Parameters
+    ----------
+    closed : bool
+        Rows are closed (column ``n_cols - 1`` joins column 0).
+
+    Returns
+    -------
+    (q, 4) int64, corners in cyclic order (orientation not yet fixed)
+    """
+    idx = np.arange(n_rows * n_cols).reshape(n_rows, n_cols)
+    right = np.roll(idx, -1, axis=1) if closed else idx[:, 1:]
+    left = idx if closed else idx[:, :-1]
+    q = np.stack([left[:-1], right[:-1], right[1:], left[1:]], -1)
+    return q.reshape(-1, 4)
+
+
+def grid_bends(n_rows: int, n_cols: int, closed: bool) -> np.ndarray:
+    """Bending springs of a grid: vertex pairs two steps apart along rows and along columns.
+
+    Returns
+    -------
+    (b, 2) int64
+    """
+    idx = np.arange(n_rows * n_cols).reshape(n_rows, n_cols)
+    along = np.stack([idx, np.roll(idx, -2, axis=1)], -1) if closed and n_cols > 4 else np.stack([idx[:, :-2], idx[:, 2:]], -1)
+    across = np.stack([idx[:-2], idx[2:]], -1)
+    return np.concatenate([along.reshape(-1, 2), across.reshape(-1, 2)])

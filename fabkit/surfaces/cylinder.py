@@ -41,15 +41,16 @@ def exact_area(section: Section) -> float:
 def generate(section: Section):
     from fabkit.errors import StageFailed
     from fabkit.hyperbolic import fermi_to_halfplane
-    from fabkit.surfaces._common import finish, require_curvature, require_triangle, resolved_edge
+    from fabkit.surfaces._common import finish, require_curvature, resolved_edge
     from fabkit.surfaces._rows import closed_row_params, mesh_closed_rows, row_counts, row_positions
 
-    require_triangle(section, KIND)
     require_curvature(section, KIND, (-1,))
     e = resolved_edge(section, DEFAULT_EDGE)
     L, w = section.core_length, section.width
     if L < 6 * e:
         raise StageFailed(f"core_length {L:g} is under 6 edges of {e:g}", hint="surface.core_length or surface.edge_length")
+    if section.mesh == "quad":
+        return _quads(section, e)
     r = row_positions([-w, w], e)
     counts = row_counts(L * np.cosh(r), e, minimum=6, stagger=False)
     params = closed_row_params(counts)
@@ -58,6 +59,31 @@ def generate(section: Section):
     return finish(
         z,
         faces,
+        model="upper_half_plane",
+        curvature=-1,
+        edge_length=e,
+        area=exact_area(section),
+        boundary_length=float(2 * L * np.cosh(w)),
+        period={"type": "dilation", "value": float(np.exp(L))},
+        extra_info={"kind": KIND},
+    )
+
+
+def _quads(section: Section, e: float):
+    """Grid in Fermi coordinates: rows ``e`` apart, ``round(L sqrt(cosh w) / e)`` cells around."""
+    from fabkit.hyperbolic import fermi_to_halfplane
+    from fabkit.surfaces._common import finish_quads
+    from fabkit.surfaces._rows import grid_bends, grid_quads
+
+    L, w = section.core_length, section.width
+    n_rows = max(2, int(round(2 * w / e)) + 1)
+    n_cols = max(6, int(round(L * np.sqrt(np.cosh(w)) / e)))
+    s, r = np.meshgrid(L * np.arange(n_cols) / n_cols, np.linspace(-w, w, n_rows))
+    z = fermi_to_halfplane(s.ravel(), r.ravel())
+    return finish_quads(
+        z,
+        grid_quads(n_rows, n_cols, closed=True),
+        grid_bends(n_rows, n_cols, closed=True),
         model="upper_half_plane",
         curvature=-1,
         edge_length=e,

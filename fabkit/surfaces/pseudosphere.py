@@ -46,10 +46,9 @@ def exact_area(section: Section) -> float:
 
 def generate(section: Section):
     from fabkit.errors import StageFailed
-    from fabkit.surfaces._common import finish, require_curvature, require_triangle, resolved_edge
+    from fabkit.surfaces._common import finish, require_curvature, resolved_edge
     from fabkit.surfaces._rows import closed_row_params, mesh_closed_rows, row_counts, row_positions
 
-    require_triangle(section, KIND)
     require_curvature(section, KIND, (-1,))
     e = resolved_edge(section, DEFAULT_EDGE)
     top = PERIOD_X / section.y_max
@@ -58,6 +57,8 @@ def generate(section: Section):
             f"the top horocycle (y_max {section.y_max:g}) is {top:.4g} long, under 6 edges of {e:g}",
             hint="surface.y_max (lower) or surface.edge_length (smaller)",
         )
+    if section.mesh == "quad":
+        return _quads(section, e)
     heights = np.exp(row_positions([np.log(section.y_min), np.log(section.y_max)], e))
     heights[0], heights[-1] = section.y_min, section.y_max
     counts = row_counts(PERIOD_X / heights, e, minimum=6, stagger=False)
@@ -72,6 +73,33 @@ def generate(section: Section):
         edge_length=e,
         area=exact_area(section),
         boundary_length=float(PERIOD_X / section.y_min + PERIOD_X / section.y_max),
+        period={"type": "translation_x", "value": float(PERIOD_X)},
+        extra_info={"kind": KIND},
+    )
+
+
+def _quads(section: Section, e: float):
+    """Grid in horocyclic coordinates: rows ``e`` apart in ``log y``, ``round(2π / (sqrt(y_min y_max) e))``
+    cells around, so the sides along the horocycles run from ``e sqrt(y_max / y_min)`` (bottom)
+    to ``e sqrt(y_min / y_max)`` (top)."""
+    from fabkit.surfaces._common import finish_quads
+    from fabkit.surfaces._rows import grid_bends, grid_quads
+
+    a, b = section.y_min, section.y_max
+    n_rows = max(2, int(round(np.log(b / a) / e)) + 1)
+    n_cols = max(6, int(round(PERIOD_X / (np.sqrt(a * b) * e))))
+    heights = np.exp(np.linspace(np.log(a), np.log(b), n_rows))
+    heights[0], heights[-1] = a, b
+    x, y = np.meshgrid(PERIOD_X * np.arange(n_cols) / n_cols, heights)
+    return finish_quads(
+        x.ravel() + 1j * y.ravel(),
+        grid_quads(n_rows, n_cols, closed=True),
+        grid_bends(n_rows, n_cols, closed=True),
+        model="upper_half_plane",
+        curvature=-1,
+        edge_length=e,
+        area=exact_area(section),
+        boundary_length=float(PERIOD_X / a + PERIOD_X / b),
         period={"type": "translation_x", "value": float(PERIOD_X)},
         extra_info={"kind": KIND},
     )

@@ -38,13 +38,14 @@ def exact_area(section: Section) -> float:
 
 def generate(section: Section):
     from fabkit.hyperbolic import fermi_to_poincare
-    from fabkit.surfaces._common import finish, require_curvature, require_triangle, resolved_edge
+    from fabkit.surfaces._common import finish, require_curvature, resolved_edge
     from fabkit.surfaces._rows import mesh_open_rows, row_counts, row_positions
 
-    require_triangle(section, KIND)
     require_curvature(section, KIND, (-1,))
     e = resolved_edge(section, DEFAULT_EDGE)
     L, w = section.length, section.width
+    if section.mesh == "quad":
+        return _quads(section, e)
     r = row_positions([-w, w], e)
     counts = row_counts(L * np.cosh(r), e, minimum=1, stagger=True)
     params = [np.linspace(0.0, 1.0, n + 1) for n in counts]
@@ -53,6 +54,31 @@ def generate(section: Section):
     return finish(
         z,
         faces,
+        model="poincare_disk",
+        curvature=-1,
+        edge_length=e,
+        area=exact_area(section),
+        boundary_length=float(2 * L * np.cosh(w) + 4 * w),
+        extra_info={"kind": KIND},
+    )
+
+
+def _quads(section: Section, e: float):
+    """Grid in Fermi coordinates: rows ``e`` apart, ``round(L sqrt(cosh w) / e)`` cells along,
+    so the sides along the rows run from ``e / sqrt(cosh w)`` (core) to ``e sqrt(cosh w)`` (rim)."""
+    from fabkit.hyperbolic import fermi_to_poincare
+    from fabkit.surfaces._common import finish_quads
+    from fabkit.surfaces._rows import grid_bends, grid_quads
+
+    L, w = section.length, section.width
+    n_rows = max(2, int(round(2 * w / e)) + 1)
+    n_cols = max(2, int(round(L * np.sqrt(np.cosh(w)) / e)) + 1)
+    s, r = np.meshgrid(np.linspace(-L / 2, L / 2, n_cols), np.linspace(-w, w, n_rows))
+    z = fermi_to_poincare(s.ravel(), r.ravel())
+    return finish_quads(
+        z,
+        grid_quads(n_rows, n_cols, closed=False),
+        grid_bends(n_rows, n_cols, closed=False),
         model="poincare_disk",
         curvature=-1,
         edge_length=e,
