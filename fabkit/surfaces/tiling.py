@@ -1,34 +1,234 @@
-"""Surface kind ``tiling``: a patch of a tiling, each tile meshed to ``edge_length``."""
+"""``tiling``: a patch of a tiling, every tile meshed to ``edge_length``, faces labelled by tile type.
+
+Patterns (``pattern``):
+
+* ``soccer``: the truncated triangular tiling with regular faces in the
+  section's curvature: hexagons and heptagons for -1 (the truncated order-7
+  triangular tiling, the hyperbolic soccer ball, edge 0.33440), hexagons alone
+  for 0 (the hexagonal tiling; the hexagons where the other two have their
+  heptagons / pentagons are labelled ``hexagon_6fold``, so the two-colour
+  pattern carries over), hexagons and pentagons for +1 (the truncated
+  icosahedron on the unit sphere, the real soccer ball, edge 0.40634).
+* ``"p,q,r"``: the tiling by the triangle of angles pi/p, pi/q, pi/r, e.g.
+  ``"2,3,7"`` (curvature -1; sides 0.62067, 0.54527, 0.28313, area pi/42),
+  ``"2,3,6"`` (0) or ``"2,3,5"`` (+1). Faces are labelled ``triangle_even`` /
+  ``triangle_odd``, the two classes of the tiling's chessboard colouring.
+
+The patch is centred on the n-gon (soccer) or on the pi/r vertex (triangles)
+at the model's origin; ``radius`` keeps the tiles whose centre lies within
+that distance, ``depth`` that many layers (layer 1: the tiles containing the
+centre; each further layer: the tiles sharing a corner with the previous
+ones). On the sphere, with neither key, the patch is the whole sphere, a
+closed surface (Euler characteristic 2). Patches are made surfaces: enclosed
+holes are filled, and tiles touching the patch only at a corner bring that
+corner's ring.
+
+Models: ``poincare_disk`` (-1), ``euclidean_plane`` (0), ``sphere_stereographic``
+(+1; projection from ``(0, 0, -1)`` of the unit sphere). The whole sphere
+cannot be projected without one face covering the pole of projection: the
+ball is turned (an isometry) so that the pole is the centroid of one face,
+``info["pole_face"]``; that face alone is clockwise in ``uv`` (all faces are
+counter-clockwise seen from outside the sphere).
+
+Besides the common figures, ``info`` holds ``tile_counts`` (tiles per type),
+``n_tiles``, ``tile_edge_length``, ``face_tile`` (the tile index of each face,
+a list of m ints) and ``tile_edges`` (the mesh edges that lie on tile edges,
+a list of sorted ``[i, j]`` vertex pairs: the lines to emboss).
+"""
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Literal
 
-from pydantic import Field
+import numpy as np
+from pydantic import Field, field_validator, model_validator
 
-from fabkit.stages._section import SectionModel
+from fabkit.surfaces._common import CommonSection
+
+KIND = "tiling"
+#: faces the automatic edge length aims at, at most
+TARGET_FACES = 40_000
+#: the automatic edge length is at most the shortest tile edge over this
+MIN_SEGMENTS = 8
+#: layers of tiles when neither radius nor depth is given (curvature -1 and 0)
+DEFAULT_DEPTH = 4
 
 
-class Section(SectionModel):
+class Section(CommonSection):
     """Recipe section of ``surface: {kind: tiling}``."""
 
-    kind: Literal["tiling"] = Field("tiling", description="a patch of a tiling")
+    kind: Literal["tiling"] = Field(default="tiling", description="a patch of a tiling (soccer ball, (2,3,7) triangles, ...)")
     pattern: str = Field(
-        "soccer",
-        description="'soccer' (truncated triangular tiling: hexagons with heptagons / hexagons / pentagons "
-        "for curvature -1 / 0 / +1) or 'p,q,r' (the triangle tiling of angles pi/p, pi/q, pi/r, e.g. '2,3,7')",
+        default="soccer",
+        description="'soccer' (hexagons with heptagons / hexagons / pentagons for curvature -1 / 0 / +1) "
+        "or 'p,q,r', the triangle tiling of angles pi/p, pi/q, pi/r (e.g. '2,3,7')",
     )
-    radius: float | None = Field(None, description="keep the tiles whose centre lies within this distance of the centre (intrinsic units)")
-    depth: int | None = Field(None, description="keep this many layers of tiles around the centre (1: the tiles at the centre)")
-    edge_length: float | None = Field(None, description="target edge length of the mesh (intrinsic units); None: chosen from the area")
-    mesh: Literal["triangle", "quad"] = Field("triangle", description="cell type of the mesh")
-    curvature: Literal[-1, 0, 1] = Field(-1, description="-1 hyperbolic plane, 0 Euclidean plane, +1 unit sphere")
-    tile_edge: float | None = Field(None, description="curvature 0 only: the tiling's scale, the length of a tile edge (intrinsic units)")
+    radius: float | None = Field(
+        default=None, gt=0, description="keep the tiles whose centre lies within this distance of the centre (intrinsic units)"
+    )
+    depth: int | None = Field(
+        default=None,
+        ge=1,
+        description=f"keep this many layers of tiles about the centre (1: the tiles at the centre); "
+        f"with neither radius nor depth: {DEFAULT_DEPTH} layers, or the whole sphere for curvature +1",
+    )
+    tile_edge: float | None = Field(
+        default=None,
+        gt=0,
+        description="curvature 0 only, where the tiling has no natural size: the tile edge (soccer, default 0.3344 "
+        "like the hyperbolic ball) or the longest triangle side (p,q,r; default 0.62067 like (2,3,7)), intrinsic units",
+    )
+    edge_length: float | None = Field(
+        default=None,
+        gt=0,
+        description=f"target edge length of the mesh, intrinsic units; null: the shortest tile edge / {MIN_SEGMENTS}, "
+        f"or longer to stay under {TARGET_FACES:,} faces",
+    )
+
+    @field_validator("pattern")
+    @classmethod
+    def _known_pattern(cls, v: str) -> str:
+        from fabkit.surfaces._tiling_patterns import PATTERNS, parse_triangle
+
+        if v not in PATTERNS and parse_triangle(v) is None:
+            raise ValueError(f"expected one of {sorted(PATTERNS)} or 'p,q,r' with integers >= 2, such as '2,3,7'")
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        from fabkit.surfaces._tiling_group import curvature_of
+        from fabkit.surfaces._tiling_patterns import parse_triangle
+
+        if self.radius is not None and self.depth is not None:
+            raise ValueError(f"give radius or depth, not both (radius {self.radius}, depth {self.depth})")
+        pqr = parse_triangle(self.pattern)
+        if pqr is not None and curvature_of(*pqr) != self.curvature:
+            k = curvature_of(*pqr)
+            raise ValueError(f"the ({self.pattern}) triangle tiling has curvature {k}, not {self.curvature}; set curvature: {k}")
+        if self.tile_edge is not None and self.curvature != 0:
+            raise ValueError("tile_edge sets the size of a flat tiling only (curvature 0); curved tilings have their own")
+        return self
+
+
+@lru_cache(maxsize=16)
+def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float | None, depth: int | None):
+    from fabkit.surfaces._tiling_patch import build_patch
+    from fabkit.surfaces._tiling_patterns import build_pattern
+
+    pat = build_pattern(pattern, curvature, tile_edge)
+    if radius is None and depth is None and curvature != 1:
+        depth = DEFAULT_DEPTH
+    if curvature == 1 and radius is not None and radius >= np.pi:
+        radius = None
+    return build_patch(pat, radius=radius, depth=depth)
+
+
+def patch(section: Section):
+    """The :class:`~fabkit.surfaces._tiling_patch.Patch` of tiles the section asks for (cached)."""
+    return _patch(section.pattern, int(section.curvature), section.tile_edge, section.radius, section.depth)
 
 
 def exact_area(section: Section) -> float:
-    raise NotImplementedError("tiling: exact_area is being written")
+    """Exact area of the patch: the tiles' areas by Gauss–Bonnet, summed (intrinsic units squared)."""
+    return float(patch(section).area)
+
+
+def _shortest_tile_edge(p) -> float:
+    space = p.pattern.space
+    return float(min(np.min(space.distance(t.corners, np.roll(t.corners, -1, axis=0))) for t in p.pattern.types))
+
+
+def effective_edge_length(section: Section) -> float:
+    """The mesh's target edge length: ``edge_length``, or the automatic one (see the key's description)."""
+    if section.edge_length is not None:
+        return float(section.edge_length)
+    from fabkit.hyperbolic import equilateral_triangle_area
+
+    p = patch(section)
+    h = _shortest_tile_edge(p) / MIN_SEGMENTS
+    while p.area / float(equilateral_triangle_area(h, section.curvature)) > TARGET_FACES:
+        h *= 1.05
+    return h
+
+
+def estimate_faces(section: Section) -> int:
+    """Faces the mesh will have, about: the patch's area over an equilateral triangle's of the edge length."""
+    from fabkit.hyperbolic import equilateral_triangle_area
+
+    h = effective_edge_length(section)
+    return int(round(exact_area(section) / float(equilateral_triangle_area(h, section.curvature))))
+
+
+def _pole_rotation(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
+    """Rotation of the unit sphere taking the centroid of the face nearest (0, 0, -1) there."""
+    c = points[faces].sum(axis=1)
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    f = int(np.argmin(c[:, 2]))
+    a, b = c[f], np.array([0.0, 0.0, -1.0])
+    v = np.cross(a, b)
+    s, co = np.linalg.norm(v), float(a @ b)
+    if s < 1e-15:
+        return np.eye(3), f
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx * ((1 - co) / s**2), f
 
 
 def generate(section: Section, base_dir=None):
-    raise NotImplementedError("tiling: generate is being written")
+    """Mesh the patch.
+
+    Parameters
+    ----------
+    section : Section
+    base_dir : ignored (the signature of every kind)
+
+    Returns
+    -------
+    IntrinsicMesh
+        ``face_labels`` the tile type (``label_names`` the types' names),
+        ``info`` as in the module docstring.
+    """
+    from fabkit.surfaces._common import finish, require_triangle
+    from fabkit.surfaces._tiling_mesh import mesh_patch
+
+    require_triangle(section, KIND)
+    p = patch(section)
+    h = effective_edge_length(section)
+    pm = mesh_patch(p, h)
+    space = p.pattern.space
+    points = pm.points
+    pole_face = None
+    if p.closed:
+        R, pole_face = _pole_rotation(points, pm.faces)
+        points = points @ R.T
+    uv = space.to_model(points)
+    names = [t.name for t in p.pattern.types]
+    mesh = finish(
+        uv[:, 0] + 1j * uv[:, 1],
+        pm.faces,
+        model=space.model,
+        curvature=space.K,
+        edge_length=h,
+        area=p.area,
+        boundary_length=p.boundary_length,
+        face_labels=pm.face_type,
+        label_names=names,
+        extra_info={
+            "kind": KIND,
+            "pattern": section.pattern,
+            "pattern_name": p.pattern.description,
+            "tile_counts": p.counts(),
+            "n_tiles": int(len(p.tile_type)),
+            "tile_edge_length": p.pattern.edge_length,
+            "tile_euler_characteristic": p.euler_characteristic,
+            "closed": bool(p.closed),
+            "pole_face": pole_face,
+            "face_tile": pm.face_tile.tolist(),
+            "tile_edges": pm.tile_edge_segments.tolist(),
+        },
+    )
+    if pole_face is not None:
+        # finish() turned every face counter-clockwise in uv; the face over the
+        # pole of projection is the one exception of a consistently oriented sphere
+        mesh.faces[pole_face] = mesh.faces[pole_face][::-1]
+    return mesh
