@@ -1,0 +1,129 @@
+"""3MF: a valid package that trimesh and PrusaSlicer read, with regions as materials and paint."""
+
+from __future__ import annotations
+
+import io
+import re
+import shutil
+import subprocess
+import zipfile
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from fabkit.io.threemf import PALETTE, read_threemf, threemf_bytes
+
+slicer = pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-slicer not installed")
+
+
+@pytest.fixture(scope="module")
+def labelled():
+    """A block with a peg on top: label 0 the block's faces, 1 the peg's."""
+    import manifold3d as m
+
+    man = m.Manifold.cube((20, 20, 10)) + m.Manifold.cylinder(10, 5, 5, 32).translate((10, 10, 10))
+    me = man.to_mesh()
+    V = np.asarray(me.vert_properties, np.float64)[:, :3]
+    F = np.asarray(me.tri_verts, np.int64)
+    labels = (V[F].mean(axis=1)[:, 2] > 10).astype(np.int32)
+    return V, F, labels, man.volume()
+
+
+def test_package_layout(labelled):
+    V, F, labels, _ = labelled
+    data = threemf_bytes(V, F, labels, ["block", "peg"])
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        names = zf.namelist()
+        assert names == ["[Content_Types].xml", "_rels/.rels", "3D/3dmodel.model"]
+        assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in zf.infolist())
+        assert b'Extension="model"' in zf.read("[Content_Types].xml")
+        assert b'Target="/3D/3dmodel.model"' in zf.read("_rels/.rels")
+        model = zf.read("3D/3dmodel.model").decode()
+    assert 'unit="millimeter"' in model
+    assert model.count("<triangle ") == len(F) and model.count("<vertex ") == len(V)
+    assert '<base name="block" displaycolor="%sFF"/>' % PALETTE[0] in model
+    assert '<base name="peg" displaycolor="%sFF"/>' % PALETTE[1] in model
+
+
+def test_bytes_are_deterministic(labelled):
+    V, F, labels, _ = labelled
+    assert threemf_bytes(V, F, labels, ["a", "b"]) == threemf_bytes(V.copy(), F.copy(), labels.copy(), ["a", "b"])
+    assert threemf_bytes(V, F, labels, ["a", "b"]) != threemf_bytes(V, F, labels, ["a", "c"])
+
+
+def test_read_back_keeps_geometry_and_labels(labelled, tmp_path):
+    V, F, labels, _ = labelled
+    path = tmp_path / "m.3mf"
+    path.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"], colors=["#ff0000", (0, 0, 1)]))
+    V2, F2, L2, names = read_threemf(path)
+    np.testing.assert_allclose(V2, V, rtol=1e-8, atol=1e-7)
+    np.testing.assert_array_equal(F2, F)
+    np.testing.assert_array_equal(L2, labels)
+    assert names == ["block", "peg"]
+    assert "#0000FFFF" in zipfile.ZipFile(path).read("3D/3dmodel.model").decode()
+
+
+def test_trimesh_reads_a_volume(labelled, tmp_path):
+    pytest.importorskip("lxml", reason="trimesh's 3MF reader needs lxml")
+    import trimesh
+
+    V, F, labels, volume = labelled
+    path = tmp_path / "m.3mf"
+    path.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
+    scene = trimesh.load(path)
+    meshes = list(scene.geometry.values()) if hasattr(scene, "geometry") else [scene]
+    assert len(meshes) == 1
+    assert meshes[0].is_volume
+    np.testing.assert_allclose(meshes[0].volume, volume, rtol=1e-6)
+
+
+def test_bad_input_is_refused(labelled):
+    V, F, labels, _ = labelled
+    with pytest.raises(ValueError, match="face labels"):
+        threemf_bytes(V, F, labels[:-1])
+    with pytest.raises(ValueError, match="colours"):
+        threemf_bytes(V, F, labels, colors=["#fff"])
+    with pytest.raises(ValueError, match="colour"):
+        threemf_bytes(V, F, labels, colors=["#ff", "#00f"])
+
+
+@slicer
+def test_prusaslicer_accepts_it_as_one_manifold_part(labelled, tmp_path):
+    V, F, labels, volume = labelled
+    path = tmp_path / "m.3mf"
+    path.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
+    out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    info = dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
+    assert info["manifold"] == "yes"
+    assert int(info["number_of_parts"]) == 1
+    np.testing.assert_allclose(float(info["volume"]), volume, rtol=1e-4)
+
+
+@slicer
+def test_prusaslicer_reads_the_painting(labelled, tmp_path):
+    """PrusaSlicer re-exports what it read: each region painted with its own extruder."""
+    V, F, labels, _ = labelled
+    src, dst = tmp_path / "m.3mf", tmp_path / "rt.3mf"
+    src.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
+    out = subprocess.run(
+        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0 and dst.exists(), out.stderr[-2000:]
+    model = zipfile.ZipFile(dst).read("3D/3dmodel.model").decode()
+    painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', model))
+    # extruder 1 is code "4", extruder 2 is code "8"
+    assert painted == {"4": int((labels == 0).sum()), "8": int((labels == 1).sum())}
+
+
+def test_one_label_is_not_painted(labelled):
+    V, F, _, _ = labelled
+    model = zipfile.ZipFile(io.BytesIO(threemf_bytes(V, F))).read("3D/3dmodel.model").decode()
+    assert "mmu_segmentation=" not in model and 'p1="0"' in model
+
+
+def test_paint_codes_of_many_extruders():
+    from fabkit.io.threemf import _paint_code
+
+    assert [_paint_code(k) for k in (1, 2, 3, 4, 15)] == ["4", "8", "0C", "1C", "CC"]
