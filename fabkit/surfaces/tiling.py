@@ -27,8 +27,9 @@ Models: ``poincare_disk`` (-1), ``euclidean_plane`` (0), ``sphere_stereographic`
 (+1; projection from ``(0, 0, -1)`` of the unit sphere). The whole sphere
 cannot be projected without one face covering the pole of projection: the
 ball is turned (an isometry) so that the pole is the centroid of one face,
-``info["pole_face"]``; that face alone is clockwise in ``uv`` (all faces are
-counter-clockwise seen from outside the sphere).
+``info["pole_face"]``. Faces are counter-clockwise seen from outside the
+sphere; in ``uv`` the pole face and a few of its neighbours, whose images are
+far from straight triangles, are not.
 
 Besides the common figures, ``info`` holds ``tile_counts`` (tiles per type),
 ``n_tiles``, ``tile_edge_length``, ``face_tile`` (the tile index of each face,
@@ -228,7 +229,8 @@ def generate(section: Section, base_dir=None):
         },
     )
     if pole_face is not None:
-        # finish() turned every face counter-clockwise in uv; the face over the
-        # pole of projection is the one exception of a consistently oriented sphere
-        mesh.faces[pole_face] = mesh.faces[pole_face][::-1]
+        # finish() turned every face counter-clockwise in uv; on the whole sphere
+        # the faces next to the pole of projection cannot all be, so keep the
+        # orientation of the construction: counter-clockwise seen from outside
+        mesh.faces = np.ascontiguousarray(pm.faces, dtype=np.int64)
     return mesh
