@@ -69,8 +69,9 @@ def generate(section: Section):
     e = resolved_edge(section, DEFAULT_EDGE)
     rings = [r for r in (section.rings or []) if r < section.radius]
     radii = row_positions([0.0, *rings, section.radius], e)
-    counts = row_counts(circle_length(radii, section.curvature), e, minimum=6, stagger=False)
+    counts = row_counts(circle_length(radii, section.curvature), e, minimum=3, stagger=False)
     counts[0] = 1
+    counts[1] = max(counts[1], 6)  # a hexagonal fan about the centre
     params = closed_row_params(counts)
     row_of_vertex, faces, _ = mesh_closed_rows(params)
     t = np.concatenate(params)
