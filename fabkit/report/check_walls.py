@@ -137,6 +137,27 @@ def _face_components(pm: PrintMesh, faces: np.ndarray) -> list[np.ndarray]:
     return groups
 
 
+def near_anchor(pm: PrintMesh, points: np.ndarray, layer_mm: float) -> np.ndarray:
+    """(p,) bool: points held up by a support strut of ``pm.anchors``.
+
+    A point is held when an anchor lies within ``anchor_reach_mm`` of it
+    horizontally and between ``anchor_reach_mm`` below it and one layer above.
+    """
+    out = np.zeros(len(points), dtype=bool)
+    if pm.anchors is None or len(pm.anchors) == 0 or pm.anchor_reach_mm <= 0 or len(points) == 0:
+        return out
+    from scipy.spatial import cKDTree
+
+    reach = float(pm.anchor_reach_mm)
+    anchors = np.asarray(pm.anchors, dtype=np.float64).reshape(-1, 3)
+    tree = cKDTree(anchors[:, :2])
+    for i, near in enumerate(tree.query_ball_point(points[:, :2], reach)):
+        if near:
+            dz = points[i, 2] - anchors[near, 2]
+            out[i] = bool(np.any((dz >= -layer_mm) & (dz <= reach)))
+    return out
+
+
 def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     """Area of faces steeper than ``overhang_deg`` that nothing holds up.
 
@@ -144,7 +165,8 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     ceiling 90 deg. Each steep face is probed at four points (centroid and
     halfway to each corner); a probe is held up when it lies on the bed
     (within half a layer of the lowest point: slicers drop the part onto the
-    bed) or when a ray cast straight down meets material within one layer.
+    bed), when a ray cast straight down meets material within one layer, or
+    when a support strut (``pm.anchors``) reaches it (:func:`near_anchor`).
     Fails above :data:`~fabkit.report.limits.OVERHANG_AREA_FAIL_MM2`.
     """
     if pm.manifold is None:
@@ -166,6 +188,7 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
         if len(todo):
             d = ray_distances(pm.manifold, flat[todo], down[todo], layer, skip=1e-4)
             held[todo] = np.isfinite(d)
+        held |= near_anchor(pm, flat, layer)
         unheld_frac = (~held).reshape(-1, 4).mean(axis=1)
     else:
         unheld_frac = np.zeros(0)

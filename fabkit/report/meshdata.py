@@ -45,11 +45,18 @@ class PrintMesh:
         Counter-clockwise seen from outside.
     name : str
         Shown in messages (the file or the stage).
+    anchors : (k, 3) float64, mm, optional
+        Points of support struts (their faces' vertices): an overhang within
+        ``anchor_reach_mm`` of one, horizontally, and no more than that above
+        it, is held up by the strut.
+    anchor_reach_mm : float, mm
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     name: str = "print"
+    anchors: np.ndarray | None = None
+    anchor_reach_mm: float = 0.0
 
     def __post_init__(self) -> None:
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)

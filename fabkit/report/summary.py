@@ -1,0 +1,70 @@
+"""The short terminal summary of a report: one row per check, the verdict last.
+
+:func:`summary_rows` gives plain tuples (tested, and usable without rich);
+:func:`summary_table` builds the rich Table; :func:`print_summary` prints it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: rich styles of the statuses.
+STYLE = {"pass": "green", "warn": "yellow", "fail": "bold red"}
+
+
+def fmt_value(value: Any, unit: str = "") -> str:
+    """A check's value for people: numbers with 3 significant digits, lists joined by x, the unit after."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (list, tuple)):
+        return " x ".join(fmt_value(v) for v in value) + (f" {unit}" if unit else "")
+    if isinstance(value, float):
+        text = f"{value:.3g}" if abs(value) < 1e4 else f"{value:.0f}"
+    else:
+        text = str(value)
+    return f"{text} {unit}".strip() if unit and unit not in ("count", "problems") else text
+
+
+def verdict(report: dict) -> str:
+    """One line: ``printable`` / ``not printable: fails a, b``, with the warnings counted."""
+    checks = report.get("checks", [])
+    fails = [c["name"] for c in checks if c.get("status") == "fail"]
+    warns = [c["name"] for c in checks if c.get("status") == "warn"]
+    ok = report.get("ok", not fails)
+    head = "printable" if ok and not fails else "not printable: fails " + ", ".join(fails)
+    if warns:
+        head += f" ({len(warns)} warning{'s' if len(warns) > 1 else ''}: {', '.join(warns)})"
+    return head
+
+
+def summary_rows(report: dict) -> list[tuple[str, str, str, str]]:
+    """``(status, check, value, message)`` per check, in report order."""
+    rows = []
+    for c in report.get("checks", []):
+        rows.append((c.get("status", "?"), c.get("name", "?"), fmt_value(c.get("value"), c.get("unit", "")), c.get("message", "")))
+    return rows
+
+
+def summary_table(report: dict, max_message: int = 110):
+    """A rich Table of the checks, titled with the verdict."""
+    from rich.table import Table
+    from rich.text import Text
+
+    ok = report.get("ok", False)
+    title = Text(verdict(report), style="bold green" if ok else "bold red")
+    table = Table(title=title, title_justify="left", show_edge=False, pad_edge=False, expand=False)
+    table.add_column("", no_wrap=True)
+    table.add_column("check", no_wrap=True)
+    table.add_column("value", justify="right", no_wrap=True)
+    table.add_column("where / why", overflow="fold")
+    for status, name, value, message in summary_rows(report):
+        msg = message if len(message) <= max_message else message[: max_message - 1] + "…"
+        table.add_row(Text(status, style=STYLE.get(status, "")), name, value, msg)
+    return table
+
+
+def print_summary(console, report: dict) -> None:
+    """Print the summary table on a rich Console."""
+    console.print(summary_table(report))

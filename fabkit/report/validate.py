@@ -1,0 +1,132 @@
+"""The validate stage's work: checks of the final print, surface fidelity, pictures.
+
+:func:`validate` takes the upstream artifacts by stage name (``support`` is
+the final print, in mm, on z = 0; ``surface``, ``embed`` and ``thicken`` give
+the fidelity figures and the pictures of the surface) and returns the
+artifact whose info holds the checks and whose ``png_*`` arrays hold the
+pictures.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from fabkit.artifact import Artifact
+
+
+def print_mesh(solid) -> "PrintMesh":
+    """The support stage's solid as a PrintMesh, strut vertices as anchors.
+
+    Faces labelled ``supports`` (``solid.info["label_names"]``) are the
+    struts; their vertices hold up overhangs within reach.
+    """
+    from fabkit.report.meshdata import PrintMesh
+
+    names = list(solid.info.get("label_names") or [])
+    anchors = None
+    if "supports" in names:
+        strut_faces = solid.faces[solid.face_labels == names.index("supports")]
+        if len(strut_faces):
+            anchors = solid.vertices[np.unique(strut_faces.ravel())]
+    return PrintMesh(solid.vertices, solid.faces, name="print", anchors=anchors)
+
+
+def _fidelity(inputs: dict[str, Artifact]):
+    from fabkit.mesh import EDGE, Embedding, IntrinsicMesh
+    from fabkit.report.check_fidelity import check_fidelity, edge_residuals
+
+    embed = Embedding.from_artifact(inputs["embed"])
+    surface = IntrinsicMesh.from_artifact(inputs["surface"]) if "surface" in inputs else None
+    kinds = surface.spring_kind if surface is not None else None
+    res = edge_residuals(embed.residual, kinds)
+    mean_edge = float(surface.rest[surface.spring_kind == EDGE].mean()) if surface is not None and len(surface.rest) else None
+    scale = inputs["thicken"].info.get("scale_mm") if "thicken" in inputs else None
+    return check_fidelity(embed.info, res, scale, mean_edge), surface, embed, res
+
+
+def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifact:
+    """Check the final print and render the report's pictures.
+
+    Parameters
+    ----------
+    params : dict
+        The validate section (``printer``, ``material``, ``slicer``,
+        ``renders``) plus ``support_reach_mm`` (how far a strut tip holds up
+        an overhang, mm; None without struts).
+    inputs : dict of Artifact
+        By stage name; ``support`` is required.
+    progress : fabkit.progress.Progress, optional
+
+    Returns
+    -------
+    Artifact
+        ``info``: ``checks`` (list of check entries), ``ok`` (no check
+        fails), ``printer`` (the resolved limits), ``material`` (the
+        material's figures and fabkit's estimate), ``render_errors`` (pictures
+        that could not be made). ``arrays``: ``png_<name>`` uint8 PNG bytes.
+    """
+    from fabkit.mesh import Solid
+    from fabkit.report.checks import run_checks
+    from fabkit.report.limits import resolve_material, resolve_printer
+    from fabkit.stages.validate import Section
+
+    p = dict(params)
+    reach = p.pop("support_reach_mm", None)
+    section = Section(**p)
+    printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
+    material = resolve_material(section.material)
+    final = Solid.from_artifact(inputs["support"])
+    pm = print_mesh(final)
+    pm.anchor_reach_mm = float(reach) if reach else 0.0
+    run = run_checks(pm, printer, material, slicer=section.slicer, progress=progress)
+    checks = list(run.checks)
+    surface = embed = res = None
+    if "embed" in inputs:
+        found, surface, embed, res = _fidelity(inputs)
+        checks.append(found.entry)
+    ok = all(c["status"] != "fail" for c in checks)
+
+    mat_info: dict[str, Any] = dict(material)
+    for c in checks:
+        if c["name"] == "material" and "estimate" in c:
+            mat_info["estimate"] = c["estimate"]
+        if c["name"] == "slicer" and "slicer" in c:
+            mat_info["slicer"] = c["slicer"]
+
+    arrays: dict[str, np.ndarray] = {}
+    errors: dict[str, str] = {}
+    if section.renders:
+        images = render_all(pm, run.marks, printer, surface, embed, res, errors, progress)
+        from fabkit.report.render import png_arrays
+
+        arrays = png_arrays(images)
+    info = {"checks": checks, "ok": ok, "printer": printer, "material": mat_info}
+    if errors:
+        info["render_errors"] = errors
+    return Artifact(arrays=arrays, info=info)
+
+
+def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, progress=None) -> dict[str, bytes]:
+    """Every picture that can be made; a picture that fails is named in ``errors`` with its reason."""
+    from fabkit.mesh import EDGE
+    from fabkit.report import render
+
+    images: dict[str, bytes] = {}
+    jobs = []
+    if surface is not None and embed is not None:
+        edges = surface.springs[surface.spring_kind == EDGE]
+        if edge_residual is None or len(edge_residual) != len(edges):
+            edge_residual = np.zeros(len(edges))
+        jobs.append(("residual", lambda: {"residual": render.render_residual(embed.positions, surface.faces, edges, edge_residual)}))
+        jobs.append(("disk", lambda: {"disk": render.render_model(surface.uv, surface.model, edges, edge_residual)}))
+    jobs.append(("print", lambda: render.render_print_views(pm, marks, printer)))
+    for name, job in jobs:
+        if progress is not None:
+            progress.update(f"render {name}")
+        try:
+            images.update(job())
+        except Exception as exc:  # a missing picture must not lose the checks
+            errors[name] = f"{type(exc).__name__}: {exc}"
+    return images

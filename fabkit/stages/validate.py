@@ -1,0 +1,67 @@
+"""validate: check the final print's printability and render the report's pictures.
+
+The work is :func:`fabkit.report.validate.validate`; this module declares the
+recipe section and hands it the upstream artifacts. A print that fails a
+check is a result, not an error: the artifact's ``info["ok"]`` is False and
+the runner reports it.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Optional
+
+from pydantic import Field
+
+from fabkit.artifact import Artifact
+from fabkit.constants import MATERIALS
+from fabkit.stages._section import SectionModel
+
+VERSION = 1
+
+MaterialName = Literal.__getitem__(tuple(MATERIALS))
+
+
+class Printer(SectionModel):
+    """The printer the print is checked against: a profile, any value overridden."""
+
+    profile: Literal["fdm", "resin"] = Field(
+        "fdm",
+        description="printer profile whose limits apply: 'fdm' (nozzle 0.4, layer 0.2, min wall 0.8 mm, overhang 45 deg) "
+        "or 'resin' (layer 0.05, min wall 0.4 mm, overhang 30 deg)",
+    )
+    bed_mm: Optional[Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
+        None, description="build volume x, y, z, mm (default: the profile's)"
+    )
+    nozzle_mm: Optional[float] = Field(None, gt=0, le=5, description="nozzle diameter, mm; walls under two widths warn")
+    layer_mm: Optional[float] = Field(None, gt=0, le=2, description="layer height, mm; islands are found per layer")
+    min_wall_mm: Optional[float] = Field(None, gt=0, le=50, description="thinnest wall that prints, mm")
+    overhang_deg: Optional[float] = Field(
+        None, gt=0, lt=90, description="steepest overhang that prints without support, degrees from vertical"
+    )
+
+
+class Section(SectionModel):
+    """The ``validate`` section of a recipe."""
+
+    printer: Printer = Field(default_factory=Printer, description="printer profile and overrides of its limits")
+    material: MaterialName = Field("pla", description="material for mass and filament figures (density in g/cm^3)")
+    slicer: Literal["none", "prusaslicer"] = Field(
+        "none", description="also slice with PrusaSlicer (on PATH) and report its time and filament beside fabkit's estimate"
+    )
+    renders: bool = Field(True, description="render the report's pictures (off-screen, no display needed)")
+
+
+def params(recipe) -> dict:
+    """The validate section, and the strut reach the support stage planned with (mm)."""
+    out = recipe.validate.model_dump(mode="json")
+    support = getattr(recipe, "support", None)
+    reach = getattr(support, "spacing_mm", None) if support is not None else None
+    out["support_reach_mm"] = float(reach) if reach is not None else None
+    return out
+
+
+def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
+    """Check the support stage's print; see :func:`fabkit.report.validate.validate`."""
+    from fabkit.report.validate import validate
+
+    return validate(params, inputs, progress)

@@ -1,0 +1,196 @@
+"""The validate stage on upstream artifacts made here: a Poincare disk mesh, a flat embedding, a box print."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+
+from fabkit.artifact import Artifact, from_bytes, to_bytes
+from fabkit.constants import TOL
+from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
+from fabkit.progress import NullProgress
+from fabkit.report import specimens as S
+from fabkit.report.render import images_from_arrays
+from fabkit.stages import validate as stage
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def disk_mesh(n: int = 150, radius: float = 0.8, seed: int = 0) -> IntrinsicMesh:
+    """A Delaunay mesh of a Euclidean disk of ``radius`` inside the Poincare disk, exact hyperbolic edge lengths."""
+    from scipy.spatial import Delaunay
+
+    from fabkit.hyperbolic.models import poincare_distance
+
+    rng = np.random.default_rng(seed)
+    r = radius * np.sqrt(rng.random(n))
+    t = 2 * np.pi * rng.random(n)
+    ring = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    uv = np.vstack([np.c_[r * np.cos(t), r * np.sin(t)], radius * np.c_[np.cos(ring), np.sin(ring)]])
+    faces = Delaunay(uv).simplices.astype(np.int64)
+    edges = np.unique(np.sort(np.r_[faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1), axis=0)
+    z = uv[:, 0] + 1j * uv[:, 1]
+    rest = np.asarray(poincare_distance(z[edges[:, 0]], z[edges[:, 1]]), dtype=np.float64)
+    return IntrinsicMesh(uv=uv, faces=faces, springs=edges, rest=rest, spring_kind=np.full(len(edges), EDGE), model="poincare_disk")
+
+
+def flat_embedding(mesh: IntrinsicMesh, scale: float = 2.0) -> Embedding:
+    """The disk scaled by ``scale`` in the plane z = 0; residuals computed exactly."""
+    pos = np.c_[scale * mesh.uv, np.zeros(len(mesh.uv))]
+    length = np.linalg.norm(pos[mesh.springs[:, 0]] - pos[mesh.springs[:, 1]], axis=1)
+    res = (length - mesh.rest) / mesh.rest
+    info = {"residual_rms": float(np.sqrt(np.mean(res**2))), "residual_max": float(np.abs(res).max())}
+    return Embedding(positions=pos, residual=res, info=info)
+
+
+def inputs_for(solid: Solid, mesh: IntrinsicMesh | None = None):
+    mesh = mesh or disk_mesh()
+    emb = flat_embedding(mesh)
+    empty = Artifact(info={})
+    return {
+        "surface": mesh.to_artifact(),
+        "embed": emb.to_artifact(),
+        "check": empty,
+        "thicken": Artifact(info={"scale_mm": 25.0, "thickness_mm": 1.6}),
+        "simplify": empty,
+        "support": solid.to_artifact(),
+    }, emb
+
+
+def params(**section):
+    p = stage.Section(**section).model_dump(mode="json")
+    p["support_reach_mm"] = 4.0
+    return p
+
+
+def test_section_defaults_and_strictness():
+    p = stage.Section().model_dump(mode="json")
+    assert p == {
+        "printer": {"profile": "fdm", "bed_mm": None, "nozzle_mm": None, "layer_mm": None, "min_wall_mm": None, "overhang_deg": None},
+        "material": "pla",
+        "slicer": "none",
+        "renders": True,
+    }
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError):
+        stage.Section(printer={"nozzle": 0.4})
+    with pytest.raises(ValidationError):
+        stage.Section(material="wood")
+    with pytest.raises(ValidationError):
+        stage.Section(printer={"bed_mm": [200.0, 200.0]})
+
+
+def test_stage_on_a_good_print_passes_with_fidelity_and_pictures():
+    v, f = S.box((20.0, 20.0, 10.0))
+    ins, emb = inputs_for(Solid(v, f, info={"label_names": ["surface"]}))
+    art = stage.run(params(), ins, NullProgress())
+    art = from_bytes(to_bytes(art))  # the artifact round-trips through the cache format
+    info = art.info
+    assert info["ok"] is True
+    names = [c["name"] for c in info["checks"]]
+    assert names[:8] == ["solid", "intersections", "degenerate", "thickness", "overhang", "islands", "fit", "stability"]
+    assert "material" in names and names[-1] == "fidelity"
+    fid = info["checks"][-1]
+    np.testing.assert_allclose(fid["residual_rms"], emb.info["residual_rms"])
+    assert fid["scale_mm"] == 25.0
+    # a flat disk scaled by 2 is far from isometric: the fidelity check warns, it does not fail
+    assert fid["residual_rms"] > TOL.residual_rms and fid["status"] == "warn"
+    assert info["printer"]["layer_mm"] == 0.2 and info["material"]["name"] == "pla"
+    np.testing.assert_allclose(info["material"]["estimate"]["volume_mm3"], 4000.0)
+    images = images_from_arrays(art.arrays)
+    assert set(images) == {"residual", "disk", "print"}
+    for name, png in images.items():
+        assert png.startswith(PNG_MAGIC), name
+    assert "render_errors" not in info
+
+
+def test_printer_overrides_reach_the_limits():
+    v, f = S.thin_wall(wall=0.6)
+    ins, _ = inputs_for(Solid(v, f))
+    art = stage.run(params(printer={"profile": "fdm", "min_wall_mm": 0.5, "nozzle_mm": 0.25}, renders=False), ins, NullProgress())
+    by = {c["name"]: c for c in art.info["checks"]}
+    assert by["thickness"]["status"] == "pass" and by["thickness"]["limit"] == 0.5
+    assert art.info["printer"]["nozzle_mm"] == 0.25 and art.info["printer"]["overhang_deg"] == 45.0
+    assert art.arrays == {}
+    art = stage.run(params(renders=False), ins, NullProgress())
+    assert {c["name"]: c for c in art.info["checks"]}["thickness"]["status"] == "fail"
+    assert art.info["ok"] is False
+
+
+def strutted_mushroom(struts: bool):
+    """Stem r 4, cap r 7 at z 20, and (optionally) 8 struts of r 0.5 at r 6 under the cap, labelled 'supports'."""
+    import manifold3d as m3
+
+    stem = m3.Manifold.cylinder(20.5, 4.0, 4.0, 48)
+    cap = m3.Manifold.cylinder(3.0, 7.0, 7.0, 96).translate((0.0, 0.0, 20.0))
+    model = m3.Manifold.batch_boolean([stem, cap], m3.OpType.Add)
+    parts = [model]
+    if struts:
+        for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
+            parts.append(m3.Manifold.cylinder(20.2, 0.5, 0.5, 12).translate((6.0 * np.cos(a), 6.0 * np.sin(a), 0.0)))
+    united = m3.Manifold.batch_boolean(parts, m3.OpType.Add)
+    mesh = united.to_mesh()
+    v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+    f = np.asarray(mesh.tri_verts, dtype=np.int64)
+    labels = np.zeros(len(f), dtype=np.int32)
+    if struts:
+        # strut faces: those within 0.6 mm of a strut axis (cap and stem faces are farther)
+        c = v[f].mean(axis=1)
+        axes = np.array([[6.0 * np.cos(a), 6.0 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
+        d = np.min(np.linalg.norm(c[:, None, :2] - axes[None], axis=2), axis=1)
+        labels[(d < 0.6) & (c[:, 2] < 20.0)] = 1
+    return Solid(v, f, face_labels=labels, info={"label_names": ["surface", "supports"] if struts else ["surface"]})
+
+
+def test_struts_hold_up_the_overhang_they_reach():
+    bare = strutted_mushroom(struts=False)
+    ins, _ = inputs_for(bare)
+    art = stage.run(params(renders=False), ins, NullProgress())
+    by = {c["name"]: c for c in art.info["checks"]}
+    assert by["overhang"]["status"] == "fail"
+    held = strutted_mushroom(struts=True)
+    assert held.face_labels.sum() > 0
+    ins, _ = inputs_for(held)
+    art = stage.run(params(renders=False), ins, NullProgress())
+    by = {c["name"]: c for c in art.info["checks"]}
+    assert by["overhang"]["status"] == "pass", by["overhang"]["message"]
+    # without the reach the same struts hold only what lies right on them
+    p = params(renders=False)
+    p["support_reach_mm"] = None
+    art = stage.run(p, ins, NullProgress())
+    assert {c["name"]: c for c in art.info["checks"]}["overhang"]["status"] == "fail"
+
+
+def test_stage_module_imports_only_numpy_and_pydantic():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import fabkit.stages.validate; "
+        "bad = [m for m in ('scipy', 'trimesh', 'manifold3d', 'pyvista', 'vtk') if m in sys.modules]; "
+        "print(','.join(bad))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == ""
+
+
+def test_render_errors_do_not_lose_the_checks(monkeypatch):
+    from fabkit.report import render
+
+    def broken(*a, **k):
+        raise RuntimeError("no OpenGL")
+
+    monkeypatch.setattr(render, "render_residual", broken)
+    v, f = S.box()
+    ins, _ = inputs_for(Solid(v, f))
+    art = stage.run(params(), ins, NullProgress())
+    assert art.info["ok"] is True
+    assert "no OpenGL" in art.info["render_errors"]["residual"]
+    assert set(images_from_arrays(art.arrays)) == {"disk", "print"}
+    from PIL import Image
+
+    img = Image.open(io.BytesIO(images_from_arrays(art.arrays)["disk"]))
+    assert img.size == (800, 600)
