@@ -62,3 +62,4 @@ from fabkit.hyperbolic.areas import (
     stereographic_to_sphere,
     triangle_area,
 )
+from fabkit.hyperbolic.surfaces3d import exact_embedding, plane, sphere, tractricoid
