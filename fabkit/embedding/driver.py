@@ -1,0 +1,368 @@
+"""Embed an intrinsic mesh: assemble the energy, pick the start and schedule, solve, measure.
+
+:func:`embed` is what the embed stage calls; :class:`EmbedOptions` holds the
+stage's effective parameters (hyperbolic units unless a name says ``_mm``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from fabkit.embedding import intrinsic, quality
+from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Springs, vertex_areas
+from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
+from fabkit.embedding.schedule import Growth, grow
+from fabkit.embedding.solvers import SOLVERS, SolveResult, Stop
+from fabkit.embedding.start import STARTS, centre_uv
+from fabkit.mesh import BEND, EDGE, SHEAR, Embedding, IntrinsicMesh
+
+#: Solver names of the embed section and the minimiser each uses.
+SOLVER_OF = {"default": "lbfgs", "lbfgs": "lbfgs", "gradient_descent": "gradient_descent", "dynamics": "dynamics"}
+
+#: Pin selections by name (see :func:`select_pins`).
+PIN_SELECTIONS = ("boundary", "boundary_inner", "boundary_outer", "centre")
+
+
+@dataclass
+class EmbedOptions:
+    """Effective parameters of an embedding.
+
+    Attributes
+    ----------
+    solver : str
+        A key of :data:`SOLVER_OF`.
+    bending, shear : float
+        Stiffness of BEND and SHEAR springs relative to EDGE springs.
+    hinge : float
+        Weight of the dihedral bending energy ``sum (1 - cos theta)`` over
+        interior edges (0 turns it off).
+    seed : int
+        Seed of the numpy Generator for the start's noise.
+    rms, max : float
+        Stop tolerances on the relative residual of EDGE springs.
+    max_iterations : int
+        Budget of solver iterations, summed over the schedule.
+    time_limit_s : float
+    repulsion : float
+        Weight of the repulsion (0 turns it off).
+    repulsion_kind : str
+        ``cutoff`` (KD-tree, O(n log n)) or ``coulomb`` (all pairs, O(n^2)).
+    gap : float or None, hyperbolic units
+        Distance to keep between parts far apart on the surface (from the
+        print's gap in mm and scale); None: one median edge length.
+    scale_mm, size_mm : float or None
+        Print scale (mm per hyperbolic unit) or largest print extent (mm),
+        for reporting the clearance in mm.
+    gravity : float
+        ``m g`` per unit of intrinsic area (energy per unit height).
+    pins : list of str or int
+        Pinned vertices: names from :data:`PIN_SELECTIONS` or vertex indices.
+    floor : float or None, hyperbolic units
+        z of a floor plane the surface may not cross.
+    start : str
+        ``auto`` or a key of :data:`fabkit.embedding.start.STARTS`.
+    schedule : str
+        ``auto``, ``grow`` or ``none``.
+    ring_width, window : float, hyperbolic units
+        Growth schedule: width of each added ring, width of the band relaxed after it.
+    """
+
+    solver: str = "default"
+    bending: float = 0.01
+    shear: float = 1.0
+    hinge: float = 1e-3
+    seed: int = 0
+    rms: float = 1e-3
+    max: float = 2e-2
+    max_iterations: int = 100_000
+    time_limit_s: float = 600.0
+    repulsion: float = 1.0
+    repulsion_kind: str = "cutoff"
+    gap: float | None = None
+    scale_mm: float | None = None
+    size_mm: float | None = None
+    gap_mm: float | None = None
+    gravity: float = 0.0
+    pins: list = field(default_factory=list)
+    floor: float | None = None
+    start: str = "auto"
+    schedule: str = "auto"
+    ring_width: float = 0.3
+    window: float = 1.0
+    ring_iterations: int = 2000
+
+
+def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
+    """Vertex indices of a pin selection.
+
+    ``boundary``: every boundary vertex; ``boundary_inner`` / ``boundary_outer``:
+    the boundary loop of least / greatest intrinsic length; ``centre``: the
+    vertex farthest from the boundary; an int: that vertex.
+
+    Returns
+    -------
+    (p,) int64, sorted, unique.
+    """
+    out: list[np.ndarray] = []
+    loops = intrinsic.boundary_loops(mesh.faces) if any(isinstance(p, str) for p in pins) else []
+
+    def loop_length(loop: np.ndarray) -> float:
+        a, b = mesh.uv[loop], mesh.uv[np.roll(loop, -1)]
+        return float(intrinsic.distance(a, b, mesh.model, mesh.period).sum())
+
+    for p in pins:
+        if isinstance(p, (int, np.integer)) and not isinstance(p, bool):
+            if not 0 <= int(p) < mesh.n_vertices:
+                raise ValueError(f"pin vertex {p} is out of range: the mesh has {mesh.n_vertices} vertices")
+            out.append(np.array([int(p)]))
+        elif p == "boundary":
+            out.extend(loops)
+        elif p in ("boundary_inner", "boundary_outer"):
+            if not loops:
+                raise ValueError(f"pin {p!r}: the mesh has no boundary")
+            lengths = [loop_length(lp) for lp in loops]
+            out.append(loops[int(np.argmin(lengths) if p == "boundary_inner" else np.argmax(lengths))])
+        elif p == "centre":
+            c = centre_uv(mesh)
+            out.append(np.array([int(np.argmin(np.linalg.norm(mesh.uv - c, axis=1)))]))
+        else:
+            raise ValueError(f"unknown pin selection {p!r}; expected a vertex index or one of {', '.join(PIN_SELECTIONS)}")
+    if not out:
+        return np.zeros(0, dtype=np.int64)
+    return np.unique(np.concatenate(out)).astype(np.int64)
+
+
+def _growth_source(mesh: IntrinsicMesh, pinned: np.ndarray) -> np.ndarray:
+    if len(pinned):
+        return pinned
+    loops = intrinsic.boundary_loops(mesh.faces)
+    if len(loops) >= 2:
+        return select_pins(mesh, ["boundary_inner"])
+    return select_pins(mesh, ["centre"])
+
+
+def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
+    """Flat start about the source: geodesic polar coordinates, radius stretched to the source's circumference."""
+    curv = intrinsic.curvature_of(mesh.model)
+    if len(source) == 1:
+        c = mesh.uv[source[0]]
+    else:
+        amb = intrinsic.ambient(mesh.uv[source], mesh.model).mean(axis=0)
+        if curv < 0:
+            amb = amb / np.sqrt(amb[2] ** 2 - amb[0] ** 2 - amb[1] ** 2)
+            w = amb[:2] / (1 + amb[2])
+            c = w if mesh.model == "poincare_disk" else _disk_to_uhp(w)
+        elif curv > 0:
+            amb = amb / np.linalg.norm(amb)
+            c = amb[:2] / (1 + amb[2])
+        else:
+            c = amb[:2]
+    r, theta = intrinsic.log_map(mesh.uv, c, mesh.model)
+    r_src = float(np.mean(r[source]))
+    sk = {-1.0: np.sinh, 0.0: lambda t: t, 1.0: np.sin}[curv]
+    rho = sk(r_src) + (r - r_src)
+    # On a saddle of Gaussian curvature -curv at the centre (curvature -1: z = (x^2 - y^2) / 2), so the
+    # core need not buckle to fit its longer circles; a flat start would crumple at the mesh scale.
+    px, py = rho * np.cos(theta), rho * np.sin(theta)
+    x = np.column_stack([px, py, -curv * 0.5 * (px**2 - py**2) if curv < 0 else 0.5 * curv * (px**2 + py**2) * 0])
+    # Seeded noise, tiny: it only breaks the symmetry of exactly planar starts (curvature 0 and +1).
+    h = float(np.median(mesh.rest[mesh.spring_kind == EDGE]))
+    return x + rng.normal(0.0, 1e-3 * h, size=x.shape)
+
+
+def _disk_to_uhp(w: np.ndarray) -> np.ndarray:
+    z = complex(w[0], w[1])
+    h = 1j * (1 + z) / (1 - z)
+    return np.array([h.real, h.imag])
+
+
+def _report_fn(progress, t0: float, fraction: Callable[[], float | None]):
+    last = [0.0]
+
+    def report(i: int, e: float, rms: float, mx: float) -> None:
+        now = time.monotonic()
+        if progress is None or now - last[0] < 0.2:
+            return
+        last[0] = now
+        progress.update(f"iter {i}  E {e:.3g}  rms {rms:.2e}  max {mx:.2e}  {now - t0:.0f} s", fraction=fraction())
+
+    return report
+
+
+def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=None) -> Embedding:
+    """Find positions in R^3 whose spring lengths match the intrinsic targets.
+
+    Parameters
+    ----------
+    mesh : IntrinsicMesh
+    options : EmbedOptions
+    progress : fabkit.progress.Progress or None
+
+    Returns
+    -------
+    Embedding
+        ``info`` carries ``residual_rms``, ``residual_max`` (EDGE springs),
+        ``seconds``, ``iterations``, ``stop_reason``, ``min_clearance``
+        (hyperbolic units) and ``min_clearance_mm``, ``dihedral_p99_deg``,
+        ``dihedral_max_deg``, ``solver``, ``schedule``, ``start`` and the
+        repulsion's ``gap``.
+    """
+    t0 = time.monotonic()
+    if options.solver not in SOLVER_OF:
+        raise ValueError(f"unknown solver {options.solver!r}; expected one of {', '.join(SOLVER_OF)}")
+    n = mesh.n_vertices
+    rng = np.random.default_rng(options.seed)
+    kind = mesh.spring_kind
+    weight = np.select([kind == EDGE, kind == BEND, kind == SHEAR], [1.0, options.bending, options.shear], 0.0)
+    keep = weight > 0
+    springs = Springs(mesh.springs[keep, 0], mesh.springs[keep, 1], mesh.rest[keep], weight[keep] / mesh.rest[keep] ** 2)
+    is_edge = kind == EDGE
+    edges, edge_rest = mesh.springs[is_edge], mesh.rest[is_edge]
+    h = float(np.median(edge_rest))
+
+    def pair_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return intrinsic.distance(mesh.uv[a], mesh.uv[b], mesh.model, mesh.period)
+
+    rep = {"gap": max(h, options.gap) if options.gap is not None else h}
+    repulsion_cls = {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[options.repulsion_kind]
+
+    extra_terms: list = []
+    if options.gravity:
+        a, b, c = (mesh.faces[:, k] for k in range(3))
+        sides = np.column_stack(
+            [pair_distance(b, c), pair_distance(c, a), pair_distance(a, b)]
+        )
+        extra_terms.append(Gravity(options.gravity * vertex_areas(n, mesh.faces, sides, mesh.curvature)))
+    if options.floor is not None:
+        extra_terms.append(Floor(float(options.floor), weight=1.0 / h**2))
+
+    hinge = None
+    if options.hinge > 0:
+        fa, fb = quality.interior_edges(mesh.faces)
+        hinge = Hinge(mesh.faces, fa, fb, float(options.hinge), eps=0.05 * h**2)
+
+    pinned = select_pins(mesh, list(options.pins))
+    movable = np.ones(n, dtype=bool)
+    movable[pinned] = False
+
+    schedule = options.schedule
+    if schedule == "auto":
+        schedule = "grow" if (options.solver == "default" and mesh.period is None) else "none"
+    start = options.start
+    if start == "auto":
+        start = "revolution" if mesh.period is not None else ("flat" if schedule == "grow" else "poincare")
+    if start not in STARTS:
+        raise ValueError(f"unknown start {start!r}; expected auto or one of {', '.join(STARTS)}")
+
+    deadline = t0 + float(options.time_limit_s)
+    minimise = SOLVERS[SOLVER_OF[options.solver]]
+    budget = {"left": int(options.max_iterations), "used": 0}
+    state = {"fraction": 0.0}
+    report = _report_fn(progress, t0, lambda: state["fraction"])
+
+    def relax(x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None) -> SolveResult:
+        on = placed[springs.i] & placed[springs.j]
+        touch = on & (np.isin(springs.i, free) | np.isin(springs.j, free))
+        terms: list = [springs.subset(touch)]
+        if hinge is not None:
+            terms.append(hinge.subset_faces(placed[mesh.faces].all(axis=1)))
+        if options.repulsion > 0:
+            g = rep["gap"]
+            terms.append(repulsion_cls(g, 3.0 * g, options.repulsion, pair_distance, active=np.nonzero(placed)[0]))
+        for t in extra_terms:
+            if isinstance(t, Gravity):
+                terms.append(Gravity(np.where(placed, t.weight, 0.0)))
+            else:
+                terms.append(t)
+        emask = placed[edges[:, 0]] & placed[edges[:, 1]] & (np.isin(edges[:, 0], free) | np.isin(edges[:, 1], free))
+        cap = budget["left"] if max_iterations is None else min(budget["left"], max_iterations)
+        stop = Stop(edges[emask], edge_rest[emask], options.rms, options.max, max(cap, 0), deadline)
+        res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report)
+        budget["left"] -= res.iterations
+        budget["used"] += res.iterations
+        x[:] = res.x
+        return res
+
+    results: list[SolveResult] = []
+    if schedule == "grow":
+        source = _growth_source(mesh, pinned)
+        dist = intrinsic.graph_distance(n, edges, edge_rest, source)
+        if start == "flat":
+            x0 = _core_positions(mesh, source, rng)
+        else:
+            x0 = STARTS[start](mesh, rng)
+        growth = Growth(ring_width=options.ring_width, window=options.window, core=max(0.5, 3 * h) if len(source) == 1 else max(options.ring_width, 2 * h))
+
+        def on_ring(radius: float, placed: int) -> None:
+            state["fraction"] = placed / n
+
+        x, results = grow(
+            x0,
+            dist,
+            edges,
+            edge_rest,
+            mesh.faces,
+            pair_distance,
+            lambda x, placed, free: relax(x, placed, free, options.ring_iterations),
+            movable,
+            growth,
+            options.floor,
+            out_of_time=lambda: time.monotonic() > deadline or budget["left"] <= 0,
+            on_ring=on_ring,
+        )
+        state["fraction"] = 1.0
+        _update_gap(rep, x, options, h)
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
+    elif schedule == "none":
+        x = STARTS[start](mesh, rng)
+        state["fraction"] = None
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
+    else:
+        raise ValueError(f"unknown schedule {schedule!r}; expected auto, grow or none")
+
+    final = results[-1]
+    return _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)
+
+
+def _update_gap(rep: dict, x: np.ndarray, options: EmbedOptions, h: float) -> None:
+    """With only the print's size known, the scale (and so the gap in hyperbolic units) follows from the extent."""
+    if options.gap is None and options.gap_mm and options.size_mm:
+        extent = float(np.max(np.ptp(x, axis=0)))
+        if extent > 0:
+            rep["gap"] = max(h, float(options.gap_mm) * extent / float(options.size_mm))
+
+
+def _finish(mesh, x, final: SolveResult, iterations: int, t0: float, options: EmbedOptions, gap, exclusion, pair_distance, schedule, start) -> Embedding:
+    residual = quality.relative_residual(x, mesh.springs, mesh.rest)
+    rms, mx = quality.rms_max(residual[mesh.spring_kind == EDGE])
+    dihedral = quality.dihedral_deg(x, mesh.faces)
+    extent = float(np.max(np.ptp(x, axis=0))) if len(x) else 0.0
+    scale = options.scale_mm
+    if scale is None and options.size_mm is not None and extent > 0:
+        scale = float(options.size_mm) / extent
+    clearance = quality.min_far_distance(x, exclusion, pair_distance, radius=2 * exclusion)
+    info = {
+        "residual_rms": rms,
+        "residual_max": mx,
+        "seconds": time.monotonic() - t0,
+        "iterations": int(iterations),
+        "stop_reason": final.stop_reason,
+        "solver": options.solver,
+        "minimiser": SOLVER_OF[options.solver],
+        "schedule": schedule,
+        "start": start,
+        "dihedral_p99_deg": float(np.percentile(dihedral, 99)) if len(dihedral) else 0.0,
+        "dihedral_max_deg": float(dihedral.max()) if len(dihedral) else 0.0,
+        "gap": float(gap),
+        "exclusion": float(exclusion),
+        "min_clearance": clearance,
+        "min_clearance_mm": None if (clearance is None or scale is None) else clearance * scale,
+        "scale_mm": scale,
+        "extent": extent,
+        "n_vertices": int(mesh.n_vertices),
+    }
+    return Embedding(positions=x, residual=residual, info=info)

@@ -1,0 +1,229 @@
+"""Energy terms of the embedding and their analytic gradients.
+
+The energy of positions ``x`` (n, 3), in hyperbolic units, is a sum of terms:
+
+* :class:`Springs`: Hookean springs ``1/2 sum k_s (|x_i - x_j| - l_s)^2``
+  (stretch, bending and shear springs alike, each with its own stiffness);
+* :class:`Gravity`: ``sum m_i g z_i``;
+* :class:`Floor`: a one-sided penalty ``1/2 w sum max(0, z0 - z_i)^2``
+  (the solvers also keep ``z >= z0`` as a hard bound);
+* the repulsion terms of :mod:`fabkit.embedding.repulsion`.
+
+Pins are not a term: pinned vertices are left out of the solvers' variables.
+Every term has ``value_grad(x) -> (E, G)`` with ``G`` of the shape of ``x``;
+:class:`Energy` adds them up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _scatter(n: int, idx: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Sum rows of ``f`` (k, 3) into an (n, 3) array at rows ``idx`` (deterministic)."""
+    out = np.empty((n, 3))
+    for c in range(3):
+        out[:, c] = np.bincount(idx, weights=f[:, c], minlength=n)
+    return out
+
+
+@dataclass
+class Springs:
+    """Hookean springs.
+
+    Attributes
+    ----------
+    i, j : (k,) int64
+        End vertices.
+    rest : (k,) float64, hyperbolic units
+        Target lengths.
+    stiffness : (k,) float64, energy per hyperbolic unit^2
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    rest: np.ndarray
+    stiffness: np.ndarray
+    name: str = "springs"
+
+    def lengths(self, x: np.ndarray) -> np.ndarray:
+        d = x[self.i] - x[self.j]
+        return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        d = x[self.i] - x[self.j]
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        e = length - self.rest
+        energy = 0.5 * float(np.dot(self.stiffness, e * e))
+        coef = self.stiffness * e / np.maximum(length, 1e-300)
+        f = coef[:, None] * d
+        n = len(x)
+        return energy, _scatter(n, self.i, f) - _scatter(n, self.j, f)
+
+    def subset(self, mask: np.ndarray) -> "Springs":
+        """The springs where ``mask`` (k,) bool is true."""
+        return Springs(self.i[mask], self.j[mask], self.rest[mask], self.stiffness[mask], self.name)
+
+
+@dataclass
+class Gravity:
+    """Potential energy ``sum m_i g z_i``.
+
+    Attributes
+    ----------
+    weight : (n,) float64
+        ``m_i g`` per vertex (energy per hyperbolic unit of height).
+    """
+
+    weight: np.ndarray
+    name: str = "gravity"
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        g = np.zeros_like(x)
+        g[:, 2] = self.weight
+        return float(np.dot(self.weight, x[:, 2])), g
+
+
+@dataclass
+class Floor:
+    """One-sided quadratic penalty below the plane ``z = z0``.
+
+    Attributes
+    ----------
+    z0 : float, hyperbolic units
+    weight : float, energy per hyperbolic unit^2 per vertex
+    """
+
+    z0: float
+    weight: float = 1.0
+    name: str = "floor"
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        depth = np.maximum(self.z0 - x[:, 2], 0.0)
+        g = np.zeros_like(x)
+        g[:, 2] = -self.weight * depth
+        return 0.5 * self.weight * float(np.dot(depth, depth)), g
+
+
+class Energy:
+    """A sum of terms, each with ``value_grad(x) -> (float, (n, 3) array)``."""
+
+    def __init__(self, terms: list):
+        self.terms = list(terms)
+        self.evaluations = 0
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        self.evaluations += 1
+        total = 0.0
+        grad = np.zeros_like(x)
+        for term in self.terms:
+            e, g = term.value_grad(x)
+            total += e
+            grad += g
+        return total, grad
+
+    def parts(self, x: np.ndarray) -> dict[str, float]:
+        """Energy of each term by name (for reports)."""
+        out: dict[str, float] = {}
+        for term in self.terms:
+            out[term.name] = out.get(term.name, 0.0) + term.value_grad(x)[0]
+        return out
+
+
+def vertex_areas(n: int, faces: np.ndarray, rest_edge_of_face: np.ndarray, curvature: float) -> np.ndarray:
+    """Intrinsic area per vertex: a third of each incident triangle's area.
+
+    Parameters
+    ----------
+    n : int
+    faces : (m, 3) int64
+    rest_edge_of_face : (m, 3) float64, hyperbolic units
+        Intrinsic side lengths of each face (opposite vertex 0, 1, 2 in any
+        fixed order).
+    curvature : float
+        -1, 0 or +1: triangles' areas are their angle excess/defect off the
+        Euclidean case, by the laws of cosines.
+
+    Returns
+    -------
+    (n,) float64, hyperbolic units^2
+    """
+    a, b, c = rest_edge_of_face.T
+    if curvature == 0:
+        s = 0.5 * (a + b + c)
+        area = np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0.0))
+    else:
+        if curvature < 0:
+            ch, sh = np.cosh, np.sinh
+        else:
+            ch, sh = np.cos, np.sin
+
+        def angle(opp, s1, s2):
+            cos = (ch(s1) * ch(s2) - ch(opp)) / (sh(s1) * sh(s2)) if curvature < 0 else (ch(opp) - ch(s1) * ch(s2)) / (sh(s1) * sh(s2))
+            return np.arccos(np.clip(cos, -1.0, 1.0))
+
+        total = angle(a, b, c) + angle(b, c, a) + angle(c, a, b)
+        area = np.abs(np.pi - total)
+    out = np.zeros(n)
+    for k in range(3):
+        out += np.bincount(faces[:, k], weights=area / 3.0, minlength=n)
+    return out
+
+
+@dataclass
+class Hinge:
+    """Bending at interior edges: ``w sum (1 - cos theta_e)`` over pairs of adjacent faces.
+
+    ``theta_e`` is the angle between the unit normals of the two faces; the
+    energy is about ``w theta^2 / 2`` for small angles, so unlike bending
+    springs (whose lengths change only to second order in a fold) it resists
+    small creases linearly, and its sum over a mesh approximates
+    ``w/2 integral kappa_n^2`` independently of the edge length.
+
+    Attributes
+    ----------
+    faces : (m, 3) int64, consistently oriented
+    fa, fb : (e,) int64
+        The two faces of each interior edge (see :func:`fabkit.embedding.quality.interior_edges`).
+    weight : float
+    eps : float, hyperbolic units^2
+        Regularisation of the normal ``N / sqrt(|N|^2 + eps^2)`` (``|N|`` is
+        twice the face area): negligible on good faces, smooth on degenerate ones.
+    """
+
+    faces: np.ndarray
+    fa: np.ndarray
+    fb: np.ndarray
+    weight: float
+    eps: float = 0.0
+    name: str = "hinge"
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        f = self.faces
+        a, b, c = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
+        u, v = b - a, c - a
+        N = np.cross(u, v)
+        # n = N / sqrt(|N|^2 + eps^2): the unit normal, kept smooth through degenerate faces.
+        norm = np.sqrt(np.einsum("ij,ij->i", N, N) + self.eps**2)
+        nrm = N / norm[:, None]
+        diff = nrm[self.fa] - nrm[self.fb]
+        energy = 0.5 * self.weight * float(np.einsum("ij,ij->", diff, diff))
+        # dE/dn per face, then through n = N/|N| and N = u x v.
+        m = len(f)
+        dn = np.empty((m, 3))
+        for k in range(3):
+            dn[:, k] = self.weight * (np.bincount(self.fa, weights=diff[:, k], minlength=m) - np.bincount(self.fb, weights=diff[:, k], minlength=m))
+        gN = (dn - np.einsum("ij,ij->i", dn, nrm)[:, None] * nrm) / norm[:, None]  # (I - n n^T) dn / s
+        gb = np.cross(v, gN)
+        gc = np.cross(gN, u)
+        ga = -(gb + gc)
+        n = len(x)
+        grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)
+        return energy, grad
+
+    def subset_faces(self, face_mask: np.ndarray) -> "Hinge":
+        """The hinges whose two faces both satisfy ``face_mask`` (m,) bool."""
+        keep = face_mask[self.fa] & face_mask[self.fb]
+        return Hinge(self.faces, self.fa[keep], self.fb[keep], self.weight, self.eps, self.name)

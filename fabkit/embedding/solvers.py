@@ -1,0 +1,221 @@
+"""Minimisers of the embedding energy: L-BFGS, the paper's gradient descent and damped dynamics.
+
+Every solver has the signature ``solver(energy, x0, free, stop, *, floor_z,
+report, **options) -> SolveResult`` and is listed in :data:`SOLVERS`:
+
+* ``lbfgs``: scipy's L-BFGS-B on the free coordinates, the floor as a bound;
+* ``gradient_descent``: the paper's fixed step ``x <- x - eta grad E``;
+* ``dynamics``: the paper's damped second-order dynamics (heavy ball:
+  ``v <- mu v - eta grad E``, ``x <- x + v``).
+
+The two fixed-step methods project onto ``z >= floor_z`` after every step.
+All of them stop by :class:`Stop`: relative edge residual within tolerance,
+an iteration budget or a deadline, and say which.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from fabkit.embedding.energy import Energy
+from fabkit.embedding.quality import relative_residual, rms_max
+
+#: report(iteration, energy, rms, max) -> None
+Report = Callable[[int, float, float, float], None]
+
+
+@dataclass
+class Stop:
+    """When a solve ends.
+
+    Attributes
+    ----------
+    edges : (e, 2) int64
+        Springs whose relative residual is checked.
+    rest : (e,) float64, hyperbolic units
+    rms, max : float
+        Residual tolerances (relative).
+    max_iterations : int
+    deadline : float
+        ``time.monotonic()`` value after which the solve stops.
+    check_every : int
+        Iterations between residual checks of the fixed-step solvers.
+    """
+
+    edges: np.ndarray
+    rest: np.ndarray
+    rms: float
+    max: float
+    max_iterations: int
+    deadline: float = float("inf")
+    check_every: int = 10
+
+    def residual(self, x: np.ndarray) -> tuple[float, float]:
+        return rms_max(relative_residual(x, self.edges, self.rest))
+
+    def converged(self, x: np.ndarray) -> tuple[bool, float, float]:
+        rms, mx = self.residual(x)
+        return (rms <= self.rms and mx <= self.max), rms, mx
+
+
+@dataclass
+class SolveResult:
+    x: np.ndarray
+    iterations: int
+    stop_reason: str
+    rms: float
+    max: float
+
+
+def _noreport(i, e, rms, mx) -> None:
+    return None
+
+
+def lbfgs(
+    energy: Energy,
+    x0: np.ndarray,
+    free: np.ndarray,
+    stop: Stop,
+    *,
+    floor_z: float | None = None,
+    report: Report = _noreport,
+    memory: int = 20,
+    check_every: int = 1,
+) -> SolveResult:
+    """Minimise with scipy's L-BFGS-B over the free vertices.
+
+    Parameters
+    ----------
+    energy : Energy
+    x0 : (n, 3) float64
+    free : (f,) int64
+        Vertices that move; the others stay at ``x0``.
+    stop : Stop
+    floor_z : float or None
+        Hard lower bound on the free vertices' z.
+    memory : int
+        L-BFGS history length.
+    """
+    from scipy.optimize import minimize
+
+    x = np.array(x0, dtype=np.float64, copy=True)
+    free = np.asarray(free, dtype=np.int64)
+    state = {"it": 0, "E": float("nan"), "reason": "max_iterations", "rms": float("nan"), "max": float("nan")}
+
+    def fun(v: np.ndarray):
+        x[free] = v.reshape(-1, 3)
+        e, g = energy.value_grad(x)
+        state["E"] = e
+        return e, g[free].ravel()
+
+    def callback(intermediate_result):
+        state["it"] += 1
+        if state["it"] % check_every == 0 or state["it"] >= stop.max_iterations:
+            x[free] = intermediate_result.x.reshape(-1, 3)
+            ok, rms, mx = stop.converged(x)
+            state["rms"], state["max"] = rms, mx
+            report(state["it"], state["E"], rms, mx)
+            if ok:
+                state["reason"] = "converged"
+                raise StopIteration
+        if time.monotonic() > stop.deadline:
+            state["reason"] = "time_limit"
+            raise StopIteration
+
+    ok, rms, mx = stop.converged(x)
+    if ok or len(free) == 0:
+        return SolveResult(x, 0, "converged" if ok else "nothing_free", rms, mx)
+    bounds = None
+    if floor_z is not None:
+        lo = np.full((len(free), 3), -np.inf)
+        lo[:, 2] = floor_z
+        bounds = list(zip(lo.ravel(), np.full(lo.size, np.inf)))
+    res = minimize(
+        fun,
+        x[free].ravel(),
+        jac=True,
+        method="L-BFGS-B",
+        bounds=bounds,
+        callback=callback,
+        options={"maxiter": int(stop.max_iterations), "maxcor": memory, "ftol": 0.0, "gtol": 0.0, "maxls": 40},
+    )
+    x[free] = res.x.reshape(-1, 3)
+    reason = state["reason"]
+    if reason == "max_iterations" and state["it"] < stop.max_iterations:
+        reason = "stalled"
+    ok, rms, mx = stop.converged(x)
+    if ok:
+        reason = "converged"
+    return SolveResult(x, state["it"], reason, rms, mx)
+
+
+def lipschitz_estimate(energy: Energy, n: int) -> float:
+    """Upper bound of the springs' Hessian norm (Gershgorin): 2 max_i sum_j k_ij."""
+    from fabkit.embedding.energy import Springs
+
+    deg = np.zeros(n)
+    for term in energy.terms:
+        if isinstance(term, Springs):
+            deg += np.bincount(term.i, weights=term.stiffness, minlength=n)
+            deg += np.bincount(term.j, weights=term.stiffness, minlength=n)
+    return 2.0 * float(deg.max(initial=1.0))
+
+
+def _fixed_step(energy, x0, free, stop, floor_z, report, step, momentum) -> SolveResult:
+    x = np.array(x0, dtype=np.float64, copy=True)
+    free = np.asarray(free, dtype=np.int64)
+    eta = (1.0 / lipschitz_estimate(energy, len(x))) if step is None else float(step)
+    v = np.zeros((len(free), 3))
+    reason = "max_iterations"
+    it = 0
+    ok, rms, mx = stop.converged(x)
+    if ok:
+        return SolveResult(x, 0, "converged", rms, mx)
+    while it < stop.max_iterations:
+        e, g = energy.value_grad(x)
+        v = momentum * v - eta * g[free]
+        x[free] += v
+        if floor_z is not None:
+            below = x[free, 2] < floor_z
+            if np.any(below):
+                rows = free[below]
+                x[rows, 2] = floor_z
+                v[below, 2] = 0.0
+        it += 1
+        if it % stop.check_every == 0:
+            ok, rms, mx = stop.converged(x)
+            report(it, e, rms, mx)
+            if ok:
+                reason = "converged"
+                break
+            if not np.isfinite(rms):
+                reason = "diverged"
+                break
+            if time.monotonic() > stop.deadline:
+                reason = "time_limit"
+                break
+    ok, rms, mx = stop.converged(x)
+    return SolveResult(x, it, "converged" if ok else reason, rms, mx)
+
+
+def gradient_descent(energy, x0, free, stop, *, floor_z=None, report: Report = _noreport, step: float | None = None) -> SolveResult:
+    """The paper's fixed-step gradient descent; ``step`` defaults to 1 / (Lipschitz bound)."""
+    return _fixed_step(energy, x0, free, stop, floor_z, report, step, 0.0)
+
+
+def dynamics(
+    energy, x0, free, stop, *, floor_z=None, report: Report = _noreport, step: float | None = None, damping: float = 0.1
+) -> SolveResult:
+    """Damped second-order dynamics: velocity keeps ``1 - damping`` of itself each step."""
+    return _fixed_step(energy, x0, free, stop, floor_z, report, step, 1.0 - float(damping))
+
+
+SOLVERS: dict[str, Callable[..., SolveResult]] = {
+    "lbfgs": lbfgs,
+    "gradient_descent": gradient_descent,
+    "dynamics": dynamics,
+}

@@ -1,0 +1,152 @@
+"""Stage ``embed``: find positions in R^3 whose spring lengths match the intrinsic targets.
+
+The energy is the paper's: Hookean springs (stretch, bending, shear), a
+dihedral bending term, repulsion between parts far apart on the surface,
+gravity, pins and a floor. The default solver grows the surface ring by ring
+from its centre (or inner boundary) with L-BFGS relaxations; the paper's
+``gradient_descent`` and ``dynamics`` are kept as choices. The repulsion keeps
+parts of the surface far apart on it at least ``gap_mm_effective`` apart in
+the print: ``max(gap_mm, thicken.thickness_mm + clearance_mm)``.
+
+Pins (``pins``): a list of vertex selections, each a vertex index or one of
+``boundary`` (every boundary vertex), ``boundary_inner`` / ``boundary_outer``
+(the boundary loop of least / greatest intrinsic length) and ``centre`` (the
+vertex farthest from the boundary). Pinned vertices stay where the start puts
+them; the growth schedule then grows the surface from them.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Union
+
+import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
+from pydantic import Field
+
+from fabkit.stages._section import SectionModel
+
+VERSION = 1
+
+PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
+
+
+class Tolerance(SectionModel):
+    rms: float = Field(default=1e-3, gt=0, description="stop when the rms relative edge-length error is at most this (dimensionless)")
+    max: float = Field(default=2e-2, gt=0, description="... and the largest relative edge-length error at most this (dimensionless)")
+
+
+class Section(SectionModel):
+    solver: Literal["default", "lbfgs", "gradient_descent", "dynamics"] = Field(
+        default="default",
+        description="default: grow ring by ring from the centre with L-BFGS relaxations; lbfgs: L-BFGS on the whole "
+        "mesh from the start; gradient_descent / dynamics: the paper's fixed-step descent / damped second-order dynamics",
+    )
+    bending: float = Field(default=0.01, ge=0, description="stiffness of the bending springs relative to the edge springs (dimensionless)")
+    hinge: float = Field(
+        default=1e-3, ge=0, description="weight of the dihedral bending energy sum(1 - cos angle) over interior edges (relative spring-energy units)"
+    )
+    shear: float = Field(default=1.0, ge=0, description="stiffness of quad diagonal springs relative to the edge springs (dimensionless)")
+    seed: int = Field(default=0, description="seed of the start's noise: the same seed gives the same embedding bit for bit")
+    tolerance: Tolerance = Field(default_factory=Tolerance, description="stop tolerances on the relative edge-length error")
+    max_iterations: int = Field(default=100_000, gt=0, description="solver iterations allowed, summed over the schedule")
+    time_limit_s: float = Field(default=600.0, gt=0, description="wall-clock limit of the solve, in seconds")
+    repulsion: float = Field(default=1.0, ge=0, description="weight of the repulsion between parts far apart on the surface (0: off)")
+    repulsion_kind: Literal["cutoff", "coulomb"] = Field(
+        default="cutoff", description="cutoff: short-range, k-d tree, O(n log n); coulomb: the paper's all-pairs 1/r, O(n^2)"
+    )
+    clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least thicken.thickness_mm + this")
+    gap_mm: float = Field(
+        default=2.4, ge=0, description="smallest distance in the print between surface parts far apart on the surface, in mm"
+    )
+    gravity: float = Field(default=0.0, description="m g per unit of intrinsic area (energy per hyperbolic unit of height); > 0 pulls down (-z)")
+    pins: list[PinSelection] = Field(
+        default_factory=list,
+        description="pinned vertices: indices or boundary / boundary_inner / boundary_outer / centre; they keep their start positions",
+    )
+    floor: float | None = Field(default=None, description="z of a floor plane the surface may not go below, in hyperbolic units; null: none")
+    start: Literal["auto", "poincare", "flat", "revolution"] = Field(
+        default="auto",
+        description="auto: revolution for quotient surfaces, flat for the growth schedule, else poincare (2 x Poincare disk + noise)",
+    )
+    schedule: Literal["auto", "grow", "none"] = Field(
+        default="auto", description="auto: grow for the default solver on surfaces without a period, else none (solve all at once)"
+    )
+    ring_width: float = Field(default=0.3, gt=0, description="growth schedule: width of each ring added, hyperbolic units")
+    window: float = Field(default=1.0, gt=0, description="growth schedule: width of the band relaxed after each ring, hyperbolic units")
+
+
+def params(recipe) -> dict:
+    """The embed section, plus the print scale and effective gap read from ``thicken``.
+
+    ``thicken.thickness_mm`` enters only through ``gap_mm_effective``, so a
+    thicker wall that still fits in ``gap_mm`` leaves the cache key alone.
+    """
+    section = recipe.embed
+    out = section.model_dump(mode="json")
+    thicken = getattr(recipe, "thicken", None)
+    size_mm = getattr(thicken, "size_mm", None)
+    scale_mm = getattr(thicken, "scale_mm", None)
+    thickness_mm = getattr(thicken, "thickness_mm", None)
+    out["size_mm"] = None if size_mm is None else float(size_mm)
+    out["scale_mm"] = None if scale_mm is None else float(scale_mm)
+    gap = float(section.gap_mm)
+    if thickness_mm is not None:
+        gap = max(gap, float(thickness_mm) + float(section.clearance_mm))
+    out["gap_mm_effective"] = gap
+    return out
+
+
+def options_from_params(p: dict):
+    """The :class:`fabkit.embedding.driver.EmbedOptions` of a params dict."""
+    from fabkit.embedding.driver import EmbedOptions
+
+    gap_units = None
+    if p.get("scale_mm"):
+        gap_units = float(p["gap_mm_effective"]) / float(p["scale_mm"])
+    return EmbedOptions(
+        solver=p["solver"],
+        bending=float(p["bending"]),
+        hinge=float(p["hinge"]),
+        shear=float(p["shear"]),
+        seed=int(p["seed"]),
+        rms=float(p["tolerance"]["rms"]),
+        max=float(p["tolerance"]["max"]),
+        max_iterations=int(p["max_iterations"]),
+        time_limit_s=float(p["time_limit_s"]),
+        repulsion=float(p["repulsion"]),
+        repulsion_kind=p["repulsion_kind"],
+        gap=gap_units,
+        scale_mm=p.get("scale_mm"),
+        size_mm=p.get("size_mm"),
+        gap_mm=float(p["gap_mm_effective"]),
+        gravity=float(p["gravity"]),
+        pins=list(p["pins"]),
+        floor=p["floor"],
+        start=p["start"],
+        schedule=p["schedule"],
+        ring_width=float(p["ring_width"]),
+        window=float(p["window"]),
+    )
+
+
+def run(params: dict, inputs: dict, progress):
+    """Embed the surface artifact; fail only when the result is unusable."""
+    from fabkit.embedding.driver import embed
+    from fabkit.errors import StageFailed
+    from fabkit.mesh import IntrinsicMesh
+
+    mesh = IntrinsicMesh.from_artifact(inputs["surface"])
+    try:
+        emb = embed(mesh, options_from_params(params), progress)
+    except ValueError as exc:
+        raise StageFailed(f"embed: {exc}", hint="embed.pins / embed.start / embed.solver") from None
+    info = emb.info
+    rms, mx = info["residual_rms"], info["residual_max"]
+    if not (np.isfinite(rms) and np.isfinite(mx)) or rms > 10 * params["tolerance"]["rms"] or mx > 0.25:
+        raise StageFailed(
+            f"embedding is unusable: edge lengths off by rms {rms:.3g}, max {mx:.3g} (tolerance rms "
+            f"{params['tolerance']['rms']:g}, max {params['tolerance']['max']:g}) after {info['iterations']} iterations, "
+            f"{info['seconds']:.1f} s ({info['stop_reason']})",
+            hint="embed.time_limit_s / embed.max_iterations (raise), or surface.edge_length (coarser)",
+        )
+    progress.update(f"embedded: rms {rms:.2e}  max {mx:.2e}  {info['stop_reason']}", fraction=1.0)
+    return emb.to_artifact()
