@@ -34,6 +34,8 @@ from fabkit.surfaces._tiling_space import Space
 
 _BULGE = 1e-7
 _RELAX_STEPS = 6
+_SPRING_STEPS = 10
+_ROUNDS = 3
 
 
 @dataclass
@@ -140,13 +142,7 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
     w = w[inside]
     if len(w) == 0:
         w = np.zeros((1, 2))  # at least the centre, so that no triangle joins three points of one edge
-    wb = _log_chart(space, kb)
-    for _ in range(_RELAX_STEPS):
-        tri = Delaunay(np.concatenate([kb_bulged, _exp_chart(space, w)]))
-        nbrs = _neighbour_mean(tri.simplices, np.concatenate([wb, w]))
-        moved = nbrs[nb:]
-        ok = _inside(space, lines, space.exp(moved), 0.25 * h)
-        w = np.where(ok[:, None], moved, w)
+    w = _relax(space, kb_bulged, _log_chart(space, kb), w, lines, h)
     ki = _exp_chart(space, w)
     tri = Delaunay(np.concatenate([kb_bulged, ki]))
     faces = tri.simplices.astype(np.int64)
@@ -156,6 +152,65 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
     pts = np.concatenate([bpts, space.exp(w)])
     pts = _normalise(space, pts @ Minv.T)
     return TileMesh(points=pts, faces=faces, boundary=boundary, n_boundary=nb)
+
+
+def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h: float) -> np.ndarray:
+    """Move the interior points ``w`` (normal coordinates) to even out the mesh.
+
+    First :data:`_RELAX_STEPS` Laplacian steps (each point to the mean of its
+    Delaunay neighbours), then :data:`_SPRING_STEPS` steps along the edges
+    towards length ``h`` (half the mean correction per step), re-triangulating
+    each time; a point that would come closer than ``h / 3`` to a tile edge
+    stays where it was. ``kb`` are the (bulged) chart points of the boundary,
+    ``wb`` their normal coordinates.
+    """
+    from scipy.spatial import Delaunay
+
+    nb = len(kb)
+    for rnd in range(_ROUNDS):
+        for step in range(_RELAX_STEPS + _SPRING_STEPS):
+            tri = Delaunay(np.concatenate([kb, _exp_chart(space, w)]))
+            pos = np.concatenate([wb, w])
+            if step < _RELAX_STEPS:
+                moved = _neighbour_mean(tri.simplices, pos)[nb:]
+            else:
+                moved = w + _spring_step(tri.simplices, pos, h)[nb:]
+            ok = _inside(space, lines, space.exp(moved), h / 3)
+            w = np.where(ok[:, None], moved, w)
+        if rnd == _ROUNDS - 1:
+            break
+        # remove an interior end of every too short edge, split every too long one
+        tri = Delaunay(np.concatenate([kb, _exp_chart(space, w)]))
+        pos = np.concatenate([wb, w])
+        e = np.unique(np.sort(np.concatenate([tri.simplices[:, [0, 1]], tri.simplices[:, [1, 2]], tri.simplices[:, [2, 0]]]), axis=1), axis=0)
+        L = np.hypot(*(pos[e[:, 1]] - pos[e[:, 0]]).T)
+        short = e[(L < 0.7 * h) & (e[:, 1] >= nb)]
+        drop = set()
+        for a, b in short.tolist():
+            if a not in drop and b not in drop:
+                drop.add(b)  # b >= nb is interior; a may be on the boundary
+        long_ = e[(L > 1.4 * h) & ~((e[:, 0] < nb) & (e[:, 1] < nb))]
+        mids = 0.5 * (pos[long_[:, 0]] + pos[long_[:, 1]])
+        keep = np.setdiff1d(np.arange(len(w)), np.array(sorted(drop), np.int64) - nb)
+        if not len(drop) and not len(mids):
+            break
+        w = np.concatenate([w[keep], mids]) if len(mids) else w[keep]
+        if len(w) == 0:
+            w = np.zeros((1, 2))
+    return w
+
+
+def _spring_step(faces: np.ndarray, pos: np.ndarray, h: float) -> np.ndarray:
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    d = pos[e[:, 1]] - pos[e[:, 0]]
+    L = np.hypot(d[:, 0], d[:, 1])
+    f = ((L - h) / np.maximum(L, 1e-300))[:, None] * d  # pulls the ends together when too long
+    s = np.zeros_like(pos)
+    np.add.at(s, e[:, 0], f)
+    np.add.at(s, e[:, 1], -f)
+    deg = np.bincount(e.ravel(), minlength=len(pos))
+    return 0.5 * s / np.maximum(deg, 1)[:, None]
 
 
 def _inside(space: Space, lines, X: np.ndarray, margin: float) -> np.ndarray:
