@@ -21,6 +21,10 @@ from fabkit.report.result import Finding, make_entry, not_checked
 
 _NEEDS_SOLID = "the mesh is not a closed solid (see the solid check)"
 
+#: Thickness rays look this many times the wall limit deep (at least 5 mm);
+#: walls beyond are reported as "at least" that.
+THICK_ENOUGH_FACTOR = 8.0
+
 
 def sample_surface(pm: PrintMesh, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Points uniformly distributed over the surface by area.
@@ -82,36 +86,39 @@ def check_thickness(pm: PrintMesh, printer: dict, samples: int = L.THICKNESS_SAM
     two_widths = 2.0 * printer["nozzle_mm"]
     pts, face = sample_surface(pm, samples)
     normals = pm.face_normals[face]
-    span = float(np.linalg.norm(pm.bounds[1] - pm.bounds[0])) + 1.0
-    skip = 1e-4
-    wall = ray_distances(pm.manifold, pts, -normals, span, skip=skip)
-    ok = np.isfinite(wall)
-    if not ok.any():
-        return not_checked("thickness", "no inward ray met the far side of the wall", "mm")
-    pts, wall = pts[ok], wall[ok]
+    # Short rays first: long ones cost far more in the BVH, and only walls near
+    # the limits matter; a ray that meets nothing within ``reach`` is a thick wall.
+    reach = max(THICK_ENOUGH_FACTOR * max(min_wall, two_widths), 5.0)
+    wall = ray_distances(pm.manifold, pts, -normals, reach, skip=1e-4)
     thin = wall < min_wall
     narrow = wall < two_widths
     frac_thin = float(thin.mean())
     frac_narrow = float(narrow.mean())
     i_min = int(np.argmin(wall))
-    p05 = float(np.percentile(wall, 5))
-    extra = dict(min_mm=float(wall[i_min]), p05_mm=p05, thin_fraction=frac_thin, samples=int(len(wall)))
+    p05 = float(np.percentile(np.minimum(wall, reach), 5))
+    w_min = float(wall[i_min]) if np.isfinite(wall[i_min]) else reach
+    extra = dict(min_mm=w_min, p05_mm=p05, thin_fraction=frac_thin, samples=int(len(wall)), reach_mm=reach)
     marks = {"thin_points": pts[thin], "thin_values": wall[thin]}
-    where = f"thinnest {wall[i_min]:.2f} mm at {fmt_point(pts[i_min])}"
+    at_least = "" if np.isfinite(wall[i_min]) else "at least "
+    where = f"thinnest {at_least}{w_min:.2f} mm at {fmt_point(pts[i_min])}"
     if thin.any():
         lo, hi = pts[thin].min(axis=0), pts[thin].max(axis=0)
         region = f"x {lo[0]:.1f}..{hi[0]:.1f}, y {lo[1]:.1f}..{hi[1]:.1f}, z {lo[2]:.1f}..{hi[2]:.1f} mm"
         msg = f"{100 * frac_thin:.1f}% of the surface has walls under {min_wall:.2f} mm ({where}; within {region})"
         status = "fail" if frac_thin > L.THIN_AREA_FRACTION_FAIL else "warn"
-        return Finding(make_entry("thickness", status, float(wall[i_min]), min_wall, "mm", msg, **extra), marks)
+        return Finding(make_entry("thickness", status, w_min, min_wall, "mm", msg, **extra), marks)
     if frac_narrow > L.THIN_AREA_FRACTION_FAIL:
         msg = (
             f"{100 * frac_narrow:.1f}% of the surface has walls under two extrusion widths "
             f"({two_widths:.2f} mm, nozzle {printer['nozzle_mm']:.2f} mm): slicers may drop them; {where}"
         )
-        return Finding(make_entry("thickness", "warn", float(wall[i_min]), two_widths, "mm", msg, **extra), marks)
-    msg = f"walls at least {min_wall:.2f} mm ({where}, 5th percentile {p05:.2f} mm)"
-    return Finding(make_entry("thickness", "pass", float(wall[i_min]), min_wall, "mm", msg, **extra), marks)
+        return Finding(make_entry("thickness", "warn", w_min, two_widths, "mm", msg, **extra), marks)
+    if not np.isfinite(wall[i_min]):
+        msg = f"walls over {reach:.1f} mm wherever sampled ({len(wall)} points; limit {min_wall:.2f} mm)"
+    else:
+        p05_s = f"{p05:.2f} mm" if p05 < reach else f"over {reach:.1f} mm"
+        msg = f"walls at least {min_wall:.2f} mm ({where}, 5th percentile {p05_s})"
+    return Finding(make_entry("thickness", "pass", w_min, min_wall, "mm", msg, **extra), marks)
 
 
 def _face_components(pm: PrintMesh, faces: np.ndarray) -> list[np.ndarray]:
@@ -121,10 +128,10 @@ def _face_components(pm: PrintMesh, faces: np.ndarray) -> list[np.ndarray]:
 
     if len(faces) == 0:
         return []
-    sub = pm.faces[faces]
-    und = np.sort(np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]]), axis=1)
-    _, inv = np.unique(und, axis=0, return_inverse=True)
-    inv = inv.reshape(-1)
+    _, edge_of, _ = pm._edge_index
+    m = len(pm.faces)
+    ids = np.concatenate([edge_of[faces], edge_of[faces + m], edge_of[faces + 2 * m]])  # same order as ``owner``
+    inv = np.unique(ids, return_inverse=True)[1].reshape(-1)
     k = len(faces)
     owner = np.tile(np.arange(k), 3)
     n = k + int(inv.max()) + 1

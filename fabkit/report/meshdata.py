@@ -107,12 +107,21 @@ class PrintMesh:
 
     # -- topology ------------------------------------------------------------
     @cached_property
-    def incidence(self) -> EdgeIncidence:
+    def _edge_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unique undirected edges (e, 2), the edge of every directed face edge (3m,), and their direction (3m,) bool."""
         directed = np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]], self.faces[:, [2, 0]]])
         forward = directed[:, 0] < directed[:, 1]
-        undirected = np.sort(directed, axis=1)
-        edges, inverse, count = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
-        inverse = inverse.reshape(-1)
+        lo = np.minimum(directed[:, 0], directed[:, 1])
+        hi = np.maximum(directed[:, 0], directed[:, 1])
+        n = max(int(self.vertices.shape[0]), 1)
+        keys, inverse = np.unique(lo * n + hi, return_inverse=True)
+        edges = np.stack([keys // n, keys % n], axis=1)
+        return edges, inverse.reshape(-1), forward
+
+    @cached_property
+    def incidence(self) -> EdgeIncidence:
+        edges, inverse, forward = self._edge_index
+        count = np.bincount(inverse, minlength=len(edges))
         n_forward = np.bincount(inverse, weights=forward, minlength=len(edges))
         inconsistent = (count == 2) & (n_forward != 1)
         return EdgeIncidence(edges=edges, count=count, inconsistent=inconsistent)
@@ -124,10 +133,7 @@ class PrintMesh:
         from scipy.sparse.csgraph import connected_components
 
         m = len(self.faces)
-        directed = np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]], self.faces[:, [2, 0]]])
-        undirected = np.sort(directed, axis=1)
-        _, inverse = np.unique(undirected, axis=0, return_inverse=True)
-        inverse = inverse.reshape(-1)
+        _, inverse, _ = self._edge_index
         face_of = np.tile(np.arange(m), 3)
         # faces joined through the edge node: a bipartite face-edge graph
         n_edges = int(inverse.max()) + 1 if m else 0

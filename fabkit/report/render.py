@@ -287,7 +287,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
     views = (
         ("from above", (1.0, -1.0, 0.8)),
         ("front (-y)", (0.0, -1.0, 0.0)),
-        ("from below", (1.0, -1.0, -0.8)),
+        ("from below", (0.7, -0.7, -1.6)),
     )
     legend = _legend(marks)
     for i, (label, direction) in enumerate(views):
