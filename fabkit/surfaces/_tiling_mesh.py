@@ -142,7 +142,8 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
     w = w[inside]
     if len(w) == 0:
         w = np.zeros((1, 2))  # at least the centre, so that no triangle joins three points of one edge
-    w = _relax(space, kb_bulged, _log_chart(space, kb), w, lines, h)
+    seg = np.sort(np.stack([boundary, np.roll(boundary, -1)], -1), axis=1)
+    w = _relax(space, kb_bulged, _log_chart(space, kb), w, lines, h, seg)
     ki = _exp_chart(space, w)
     tri = Delaunay(np.concatenate([kb_bulged, ki]))
     faces = tri.simplices.astype(np.int64)
@@ -154,7 +155,7 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
     return TileMesh(points=pts, faces=faces, boundary=boundary, n_boundary=nb)
 
 
-def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h: float) -> np.ndarray:
+def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h: float, seg: np.ndarray) -> np.ndarray:
     """Move the interior points ``w`` (normal coordinates) to even out the mesh.
 
     First :data:`_RELAX_STEPS` Laplacian steps (each point to the mean of its
@@ -162,7 +163,8 @@ def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h
     towards length ``h`` (half the mean correction per step), re-triangulating
     each time; a point that would come closer than ``h / 3`` to a tile edge
     stays where it was. ``kb`` are the (bulged) chart points of the boundary,
-    ``wb`` their normal coordinates.
+    ``wb`` their normal coordinates, ``seg`` (s, 2) the boundary segments
+    (sorted pairs), which are never split.
     """
     from scipy.spatial import Delaunay
 
@@ -189,8 +191,11 @@ def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h
         for a, b in short.tolist():
             if a not in drop and b not in drop:
                 drop.add(b)  # b >= nb is interior; a may be on the boundary
-        long_ = e[(L > 1.4 * h) & ~((e[:, 0] < nb) & (e[:, 1] < nb))]
+        nseg = int(seg.max()) + 1
+        is_seg = np.isin(e[:, 0] * nseg + e[:, 1], seg[:, 0] * nseg + seg[:, 1]) & (e[:, 1] < nb)
+        long_ = e[(L > 1.4 * h) & ~is_seg]
         mids = 0.5 * (pos[long_[:, 0]] + pos[long_[:, 1]])
+        mids = mids[_inside(space, lines, space.exp(mids), h / 3)] if len(mids) else mids
         keep = np.setdiff1d(np.arange(len(w)), np.array(sorted(drop), np.int64) - nb)
         if not len(drop) and not len(mids):
             break
