@@ -196,3 +196,29 @@ def test_checks_do_not_mutate_their_input():
     run_checks(PrintMesh(v, f), FDM, PLA)
     np.testing.assert_array_equal(v, v0)
     np.testing.assert_array_equal(f, f0)
+
+
+def test_island_regions_in_holes_and_among_many():
+    import manifold3d as m3
+
+    from fabkit.report.check_layers import unsupported_regions
+
+    def disk(r, at=(0.0, 0.0)):
+        return m3.CrossSection.circle(r, 64).translate(at)
+
+    annulus = disk(10.0) - disk(6.0)
+    centre = disk(2.0)
+    layer = annulus + centre
+    # the centre piece's box fits both regions' boxes: settled exactly
+    out = unsupported_regions(layer, centre)
+    assert len(out) == 1 and abs(out[0].area() - annulus.area()) < 1e-6
+    out = unsupported_regions(layer, annulus)
+    assert len(out) == 1 and abs(out[0].area() - centre.area()) < 1e-6
+    assert unsupported_regions(layer, layer) == []
+    # 400 posts, one of them missing below
+    posts = [disk(0.5, (3.0 * i, 3.0 * j)) for i in range(20) for j in range(20)]
+    layer = m3.CrossSection.batch_boolean(posts, m3.OpType.Add)
+    below = m3.CrossSection.batch_boolean(posts[:137] + posts[138:], m3.OpType.Add)
+    out = unsupported_regions(layer, below)
+    assert len(out) == 1
+    np.testing.assert_allclose(out[0].bounds(), posts[137].bounds(), atol=1e-9)

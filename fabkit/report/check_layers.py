@@ -35,6 +35,58 @@ def _centroid(cs) -> np.ndarray:
     return acc / total
 
 
+def _boxes(parts) -> np.ndarray:
+    """(k, 4) float64: xmin, ymin, xmax, ymax of each CrossSection."""
+    return np.array([p.bounds() for p in parts], dtype=np.float64).reshape(-1, 4)
+
+
+def unsupported_regions(layer, below) -> list:
+    """The connected regions of ``layer`` that share no area with ``below``.
+
+    A layer inside the one below (one difference) has none. Otherwise two
+    booleans per layer, whatever the number of regions (a layer through a
+    thousand struts has a thousand): every connected piece of ``layer ^ below``
+    lies in exactly one region of ``layer``; it is matched by bounding-box
+    containment, and only a piece whose box fits several regions (a region in
+    another's hole) is settled by an exact intersection.
+
+    Parameters
+    ----------
+    layer, below : manifold3d.CrossSection, mm
+
+    Returns
+    -------
+    list of manifold3d.CrossSection
+        Regions of at least ``ISLAND_MIN_AREA_MM2``.
+    """
+    if not below.is_empty() and (layer - below).area() < L.ISLAND_MIN_AREA_MM2:
+        return []  # the layer lies within the one below: every region rests on it
+    regions = [r for r in layer.decompose() if r.area() >= L.ISLAND_MIN_AREA_MM2]
+    if not regions:
+        return []
+    if below.is_empty():
+        return regions
+    pieces = [p for p in (layer ^ below).decompose() if p.area() >= L.ISLAND_MIN_AREA_MM2]
+    held = np.zeros(len(regions), dtype=bool)
+    if pieces:
+        rb = _boxes(regions)
+        pb = _boxes(pieces)
+        eps = 1e-6
+        inside = (
+            (rb[None, :, 0] <= pb[:, None, 0] + eps)
+            & (rb[None, :, 1] <= pb[:, None, 1] + eps)
+            & (rb[None, :, 2] >= pb[:, None, 2] - eps)
+            & (rb[None, :, 3] >= pb[:, None, 3] - eps)
+        )  # (pieces, regions)
+        single = inside.sum(axis=1) == 1
+        held[np.argmax(inside[single], axis=1)] = True
+        for j in np.flatnonzero(~single):
+            for i in np.flatnonzero(inside[j]):
+                if not held[i] and (regions[i] ^ pieces[j]).area() >= L.ISLAND_MIN_AREA_MM2:
+                    held[i] = True
+    return [r for r, h in zip(regions, held) if not h]
+
+
 def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS) -> tuple[list[dict], float]:
     """Regions of each layer with no overlap with the layer below.
 
@@ -68,15 +120,11 @@ def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_laye
             break
         cs = manifold.slice(z)
         if prev is not None and not cs.is_empty():
-            for region in cs.decompose():
-                area = region.area()
-                if area < L.ISLAND_MIN_AREA_MM2:
-                    continue
-                if prev.is_empty() or (region ^ prev).area() < L.ISLAND_MIN_AREA_MM2:
-                    c = _centroid(region)
-                    islands.append(
-                        {"layer": k * stride, "z_mm": float(z), "x_mm": float(c[0]), "y_mm": float(c[1]), "area_mm2": float(area)}
-                    )
+            for region in unsupported_regions(cs, prev):
+                c = _centroid(region)
+                islands.append(
+                    {"layer": k * stride, "z_mm": float(z), "x_mm": float(c[0]), "y_mm": float(c[1]), "area_mm2": float(region.area())}
+                )
         prev = cs
         k += 1
     return islands, step
