@@ -283,3 +283,58 @@ def test_sections_refuse_bad_input():
         tiling.Section(depth=0)
     with pytest.raises(StageFailed, match="surface.mesh"):
         tiling.generate(tiling.Section(mesh="quad", depth=1))
+
+
+@pytest.mark.parametrize("case", ["soccer-h", "soccer-s", "237-radius"])
+def test_tile_edge_paths_join_corners(meshes, case):
+    sec, mesh = meshes[case]
+    info = mesh.info
+    p = tiling.patch(sec)
+    paths = info["tile_edge_paths"]
+    corners = set(info["tile_corners"])
+    assert len(paths) == len(p.tile_edges) and len(corners) == len(p.corner_points)
+    segs = set()
+    z = z_of(mesh)
+    for q in paths:
+        assert q[0] in corners and q[-1] in corners and not corners & set(q[1:-1])
+        segs |= {tuple(sorted(e)) for e in zip(q[:-1], q[1:])}
+        # the path runs along one geodesic: its length is the distance of its ends
+        length = hb.distance(mesh.model, z[q[:-1]], z[q[1:]], sec.curvature).sum()
+        np.testing.assert_allclose(length, hb.distance(mesh.model, z[q[0]], z[q[-1]], sec.curvature), rtol=1e-9)
+    assert segs == {tuple(e) for e in info["tile_edges"]}
+    # three tiles at every corner of the soccer balls' interior
+    if sec.pattern == "soccer":
+        deg = np.bincount(np.array([[q[0], q[-1]] for q in paths]).ravel())
+        assert set(deg[list(corners)]) <= {2, 3}
+        if info["closed"]:
+            assert (deg[list(corners)] == 3).all()
+
+
+@pytest.mark.parametrize("pattern", ["soccer", "2,3,7"])
+def test_every_radius_gives_a_manifold_disk(pattern):
+    """Coarse meshes of many radii: one boundary loop, every vertex a single fan, Euler characteristic 1."""
+    for r in np.arange(0.5, 2.76, 0.25):
+        mesh = tiling.generate(tiling.Section(pattern=pattern, radius=float(r), edge_length=0.7))
+        f = mesh.faces
+        he = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+        assert len(np.unique(he, axis=0)) == len(he)
+        edges, counts = np.unique(np.sort(he, axis=1), axis=0, return_counts=True)
+        assert counts.max() <= 2
+        bnd = edges[counts == 1]
+        # the boundary is one closed loop through distinct vertices
+        deg = np.bincount(bnd.ravel(), minlength=mesh.n_vertices)
+        assert set(np.unique(deg[deg > 0])) == {2}
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        g = coo_matrix((np.ones(len(bnd)), (bnd[:, 0], bnd[:, 1])), shape=(mesh.n_vertices,) * 2)
+        ncomp, lab = connected_components(g, directed=False)
+        assert len(np.unique(lab[deg > 0])) == 1
+        assert mesh.n_vertices - len(edges) + len(f) == 1
+
+
+def test_an_empty_region_is_a_recipe_error():
+    from fabkit.errors import RecipeError
+
+    with pytest.raises(RecipeError, match="surface.radius: no tile centre lies within radius 0.25"):
+        tiling.generate(tiling.Section(pattern="2,3,7", radius=0.25))

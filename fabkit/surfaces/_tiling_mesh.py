@@ -48,12 +48,14 @@ class TileMesh:
     faces : (m, 3) int64, counter-clockwise
     boundary : (b,) int64, the boundary points in counter-clockwise order from corner 0
     n_boundary : int, points ``0 .. n_boundary - 1`` are on the tile's edges
+    edge_paths : list of (k,) int64, per tile edge the points from corner i to corner i + 1
     """
 
     points: np.ndarray
     faces: np.ndarray
     boundary: np.ndarray
     n_boundary: int
+    edge_paths: list
 
 
 def segments(length: float, edge_length: float) -> int:
@@ -152,7 +154,9 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
     _check_tile(kall, faces, boundary, nb, kb)
     pts = np.concatenate([bpts, space.exp(w)])
     pts = _normalise(space, pts @ Minv.T)
-    return TileMesh(points=pts, faces=faces, boundary=boundary, n_boundary=nb)
+    ring = np.concatenate([boundary, boundary[:1]])
+    paths = [ring[corner_pos[i] : corner_pos[i + 1] + 1].copy() for i in range(n)]
+    return TileMesh(points=pts, faces=faces, boundary=boundary, n_boundary=nb, edge_paths=paths)
 
 
 def _relax(space: Space, kb: np.ndarray, wb: np.ndarray, w: np.ndarray, lines, h: float, seg: np.ndarray) -> np.ndarray:
@@ -275,6 +279,9 @@ class PatchMesh:
     face_type : (m,) int32, tile type per face
     face_tile : (m,) int32, tile index per face
     tile_edge_segments : (s, 2) int64, mesh edges lying on tile edges (sorted pairs)
+    tile_corners : (c,) int64, the vertices at tile corners
+    tile_edge_paths : list of (k,) int64, each tile edge once, as its vertices from the
+        lower-numbered corner to the other
     """
 
     points: np.ndarray
@@ -282,13 +289,15 @@ class PatchMesh:
     face_type: np.ndarray
     face_tile: np.ndarray
     tile_edge_segments: np.ndarray
+    tile_corners: np.ndarray
+    tile_edge_paths: list
 
 
 def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
     """Mesh every tile of ``patch`` and merge the points of shared edges."""
     space = patch.pattern.space
     protos = [mesh_tile(space, t.corners, t.centre, edge_length) for t in patch.pattern.types]
-    pts, faces, ftype, ftile, segs, is_b = [], [], [], [], [], []
+    pts, faces, ftype, ftile, segs, is_b, paths, corners = [], [], [], [], [], [], [], []
     offset = 0
     for i, (M, t) in enumerate(zip(patch.matrices, patch.tile_type)):
         pm = protos[t]
@@ -299,6 +308,8 @@ def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
         ftype.append(np.full(len(f), t, np.int32))
         ftile.append(np.full(len(f), i, np.int32))
         segs.append(np.stack([pm.boundary, np.roll(pm.boundary, -1)], -1) + offset)
+        paths.extend(q + offset for q in pm.edge_paths)
+        corners.append(np.arange(len(pm.edge_paths)) + offset)
         b = np.zeros(len(X), bool)
         b[: pm.n_boundary] = True
         is_b.append(b)
@@ -317,4 +328,12 @@ def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
     points = np.concatenate([pts[bidx[first]], pts[interior]])
     faces = new_id[faces]
     segs = np.unique(np.sort(new_id[np.concatenate(segs)], axis=1), axis=0)
-    return PatchMesh(points, faces, np.concatenate(ftype), np.concatenate(ftile), segs)
+    by_ends = {}
+    for q in paths:
+        g = new_id[q]
+        if g[0] > g[-1]:
+            g = g[::-1]
+        by_ends.setdefault((int(g[0]), int(g[-1])), g)
+    edge_paths = [by_ends[k] for k in sorted(by_ends)]
+    tile_corners = np.unique(new_id[np.concatenate(corners)])
+    return PatchMesh(points, faces, np.concatenate(ftype), np.concatenate(ftile), segs, tile_corners, edge_paths)

@@ -203,11 +203,11 @@ def build_patch(pattern: Pattern, radius: float | None = None, depth: int | None
             selected = _fix_pinches(selected, inc, edges, edge_tiles)
             if selected.sum() == before:
                 break
+        if not selected.any():
+            raise ValueError(f"no tile centre lies within radius {radius:g}; the nearest is at {dist.min():.5g}")
         if space.K == 1 or dist[selected].max() + 2.0 * diam <= limit:
             break
         reach = dist[selected].max() + diam
-    if not selected.any():
-        raise ValueError("the patch holds no tile: raise radius or depth")
     return _make_patch(pattern, tiles, selected, corner_ids, corner_points, edges, edge_tiles)
 
 

@@ -33,8 +33,11 @@ far from straight triangles, are not.
 
 Besides the common figures, ``info`` holds ``tile_counts`` (tiles per type),
 ``n_tiles``, ``tile_edge_length``, ``face_tile`` (the tile index of each face,
-a list of m ints) and ``tile_edges`` (the mesh edges that lie on tile edges,
-a list of sorted ``[i, j]`` vertex pairs: the lines to emboss).
+a list of m ints), ``tile_edges`` (the mesh edges that lie on tile edges, a
+list of sorted ``[i, j]`` vertex pairs: the lines to emboss), ``tile_corners``
+(the vertices at tile corners) and ``tile_edge_paths`` (each tile edge once,
+as the list of its vertices from corner to corner: the struts of a wire
+model).
 """
 
 from __future__ import annotations
@@ -126,8 +129,20 @@ def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float 
 
 
 def patch(section: Section):
-    """The :class:`~fabkit.surfaces._tiling_patch.Patch` of tiles the section asks for (cached)."""
-    return _patch(section.pattern, int(section.curvature), section.tile_edge, section.radius, section.depth)
+    """The :class:`~fabkit.surfaces._tiling_patch.Patch` of tiles the section asks for (cached).
+
+    Raises
+    ------
+    RecipeError
+        The region holds no tile, or more than the group enumeration allows.
+    """
+    from fabkit.errors import RecipeError
+
+    try:
+        return _patch(section.pattern, int(section.curvature), section.tile_edge, section.radius, section.depth)
+    except ValueError as exc:
+        key = "surface.radius" if section.radius is not None else "surface.depth"
+        raise RecipeError("recipe", key, str(exc)) from None
 
 
 def exact_area(section: Section) -> float:
@@ -226,6 +241,8 @@ def generate(section: Section, base_dir=None):
             "pole_face": pole_face,
             "face_tile": pm.face_tile.tolist(),
             "tile_edges": pm.tile_edge_segments.tolist(),
+            "tile_corners": pm.tile_corners.tolist(),
+            "tile_edge_paths": [q.tolist() for q in pm.tile_edge_paths],
         },
     )
     if pole_face is not None:
