@@ -125,3 +125,11 @@ def test_band_areas():
     L, w = 3.0, 1.2
     np.testing.assert_allclose(hb.band_area(L, w), L * 2 * np.sinh(w))
     np.testing.assert_allclose(hb.horocyclic_band_area(2 * np.pi, 1.0, np.inf), 2 * np.pi)
+
+
+def test_triangle_area_far_out_in_the_half_plane():
+    # the same small triangle moved by dilations of e^{+-35}: the area does not change
+    tri = np.array([1j, 0.05 + 1.02j, -0.01 + 1.06j])
+    ref = hb.triangle_area("upper_half_plane", *tri)
+    for lam in (np.exp(35.0), np.exp(-35.0)):
+        np.testing.assert_allclose(hb.triangle_area("upper_half_plane", *(lam * tri + 3.0 * lam)), ref, rtol=1e-9)

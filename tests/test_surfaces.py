@@ -129,12 +129,14 @@ def test_cells_do_not_shrink(meshes, case):
     assert ratio.min() > 0.75 and ratio.max() < 1.4
     np.testing.assert_allclose([ratio.min(), ratio.max()], [mesh.info["edge_ratio_min"], mesh.info["edge_ratio_max"]])
     assert mesh.info["min_angle_deg"] > 35.0
-    # the spread does not depend on where the cell is: compare edges near the centre and near the rim
+    # the spread does not depend on where the cell is: edges far from the model's centre
+    # (near the rim of the Poincaré picture) are as long as those near it
     z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
     s = mesh.springs[mesh.spring_kind == EDGE]
-    if mesh.model == "poincare_disk":
-        far = np.abs(z[s[:, 0]]) > np.quantile(np.abs(z), 0.9)
-        np.testing.assert_allclose(np.median(ratio[far]), np.median(ratio[~far]), rtol=0.1)
+    centre = 1j if mesh.model == "upper_half_plane" else 0j
+    dist = hb.distance(mesh.model, centre, z[s[:, 0]], mesh.curvature)
+    far = dist > np.quantile(dist, 0.9)
+    np.testing.assert_allclose(np.median(ratio[far]), np.median(ratio[~far]), rtol=0.05)
 
 
 @pytest.mark.parametrize("case", IDS)
@@ -177,7 +179,8 @@ def test_boundary_on_the_curves(meshes):
     # strip: hypercycles at distance width, or the end perpendiculars at s = +-length/2
     _, sec, mesh, _, _ = meshes["strip-6"]
     bv = np.unique(boundary_edges(mesh.faces)[0])
-    s, r = hb.halfplane_to_fermi(hb.poincare_to_halfplane(mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1]))
+    assert mesh.model == "upper_half_plane"
+    s, r = hb.halfplane_to_fermi(mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1])
     on = np.isclose(np.abs(r), sec.width, rtol=1e-10) | np.isclose(np.abs(s), sec.length / 2, rtol=1e-10)
     assert np.all(on)
 
@@ -312,3 +315,22 @@ def test_flat_disk_and_spherical_cap_vertices():
     # the hemisphere: boundary at |z| = tan(pi/4) = 1, area 2 pi
     np.testing.assert_allclose(np.hypot(*cap.uv.T).max(), 1.0)
     np.testing.assert_allclose(cap.info["mesh_area"], 2 * np.pi, rtol=0.01)
+
+
+def test_refuses_meshes_too_large_or_too_far_out():
+    from fabkit.errors import StageFailed
+
+    with pytest.raises(StageFailed, match="vertices"):
+        disk.generate(disk.Section(radius=30.0, edge_length=5.0))  # 2 pi sinh 30 / 5 ~ 7e12 vertices
+    with pytest.raises(StageFailed, match="double precision"):
+        geodesics.generate(geodesics.Section(count=2, spacing=2.0, ribbon_width=1.0, base_width=1.0, length=25.0, edge_length=0.5))
+
+
+def test_long_strip_keeps_exact_targets():
+    # 80 long: the ends lie e^40 apart in the half-plane; rounding there is still relative
+    sec = strip.Section(length=80.0, width=0.5, edge_length=0.25)
+    mesh = strip.generate(sec)
+    assert mesh.info["target_precision"] < 1e-12
+    np.testing.assert_allclose(mesh.info["mesh_area"], strip.exact_area(sec), rtol=0.01)
+    e = mesh.rest[mesh.spring_kind == EDGE] / 0.25
+    assert 0.75 < e.min() and e.max() < 1.4

@@ -100,7 +100,8 @@ def triangle_area(model: str, a, b, c, curvature: float = -1.0) -> np.ndarray:
     Hyperbolic: each triangle is moved by a disk isometry so that ``a`` sits at
     0 (which keeps the computation well conditioned anywhere in the plane), and
     ``tan(A/2) = |det(p, q, r)| / (1 − <p,q> − <q,r> − <r,p>)`` on the
-    hyperboloid. Sphere: ``tan(E/2) = |p·(q×r)| / (1 + p·q + q·r + r·p)``
+    hyperboloid (in the half-plane, ``a`` is first taken to ``i`` by
+    ``z -> (z - Re a) / Im a``, which is exact to rounding at any scale). Sphere: ``tan(E/2) = |p·(q×r)| / (1 + p·q + q·r + r·p)``
     (Van Oosterom–Strackee). Plane: half the cross product.
 
     Parameters
@@ -130,11 +131,14 @@ def triangle_area(model: str, a, b, c, curvature: float = -1.0) -> np.ndarray:
         den = 1.0 + np.einsum("...i,...i->...", p, q) + np.einsum("...i,...i->...", q, r) + np.einsum("...i,...i->...", r, p)
         return 2.0 * np.arctan2(num, den)
     if model == "upper_half_plane":
-        a, b, c = (halfplane_to_poincare(x) for x in (a, b, c))
-    elif model != "poincare_disk":
+        # z -> (z - Re a) / Im a takes a to i with relative rounding only; Cayley then takes i to 0
+        q = halfplane_to_poincare((b - a.real) / a.imag)
+        r = halfplane_to_poincare((c - a.real) / a.imag)
+    elif model == "poincare_disk":
+        q = recentre(a, b)
+        r = recentre(a, c)
+    else:
         raise ValueError(f"triangle_area: unsupported model {model!r}")
-    q = recentre(a, b)
-    r = recentre(a, c)
     # Hyperboloid images: p = (0, 0, 1); q, r from the disk points.
     def lift(z):
         d = (1.0 - np.abs(z)) * (1.0 + np.abs(z))

@@ -141,6 +141,43 @@ def triangle_angles(la: np.ndarray, lb: np.ndarray, lc: np.ndarray, curvature: f
     return np.stack([angle(la, lb, lc), angle(lb, lc, la), angle(lc, la, lb)], -1)
 
 
+#: Largest relative rounding error of a spring target that is accepted.
+TARGET_PRECISION = 1e-7
+
+
+def check_precision(z: np.ndarray, springs: np.ndarray, rest: np.ndarray, model: str) -> float:
+    """Refuse regions whose coordinates cannot carry the targets to :data:`TARGET_PRECISION`.
+
+    A coordinate carries a rounding of about ``eps |z|`` (floating point is relative); the
+    metric's conformal factor (``2 / (1 - |z|^2)`` in the disk, ``1 / y`` in
+    the half-plane) turns it into a length. Far out in the Poincaré disk, or
+    near the real axis of the half-plane far from 0, that error grows past the
+    edge length's resolution.
+
+    Returns
+    -------
+    float : the estimated largest relative error of a target
+    """
+    from fabkit.errors import StageFailed
+
+    r = np.abs(z)
+    if model == "poincare_disk":
+        factor = 2.0 / np.maximum((1.0 - r) * (1.0 + r), 1e-300)
+    elif model == "upper_half_plane":
+        factor = 1.0 / np.maximum(z.imag, 1e-300)
+    else:
+        return 0.0
+    per_vertex = 4 * np.finfo(float).eps * factor * r
+    err = float((np.maximum(per_vertex[springs[:, 0]], per_vertex[springs[:, 1]]) / rest).max()) if len(rest) else 0.0
+    if err > TARGET_PRECISION:
+        raise StageFailed(
+            f"the region reaches too far out in the {model} model for double precision: "
+            f"spring targets would be off by up to {err:.1e} (relative; limit {TARGET_PRECISION:g})",
+            hint="shrink the region (radius, length) or raise surface.edge_length",
+        )
+    return err
+
+
 def finish(
     z: np.ndarray,
     faces: np.ndarray,
@@ -188,6 +225,7 @@ def finish(
     springs = np.concatenate([edges, bends])
     kinds = np.concatenate([np.full(len(edges), EDGE, np.int8), np.full(len(bends), BEND, np.int8)])
     rest = quotient_distance(model, z[springs[:, 0]], z[springs[:, 1]], period, curvature)
+    precision = check_precision(z, springs, rest, model)
 
     # quality
     le = rest[: len(edges)]
@@ -210,6 +248,7 @@ def finish(
         "n_faces": int(len(faces)),
         "n_edges": int(len(edges)),
         "n_boundary_edges": int((counts == 1).sum()),
+        "target_precision": precision,
     }
     if extra_info:
         info.update(extra_info)
@@ -271,6 +310,7 @@ def finish_quads(
         [np.full(len(edges), EDGE, np.int8), np.full(len(diagonals), SHEAR, np.int8), np.full(len(bends), BEND, np.int8)]
     )
     rest = quotient_distance(model, z[springs[:, 0]], z[springs[:, 1]], period, curvature)
+    precision = check_precision(z, springs, rest, model)
     le = rest[: len(edges)]
     side = le[inv.ravel()].reshape(-1, 4)  # side k joins corners k and k+1
     diag = rest[len(edges) : len(edges) + len(diagonals)]
@@ -310,6 +350,7 @@ def finish_quads(
         "n_quads": int(len(quads)),
         "n_edges": int(len(edges)),
         "n_boundary_edges": int((counts == 1).sum()),
+        "target_precision": precision,
     }
     if extra_info:
         info.update(extra_info)

@@ -16,6 +16,20 @@ import numpy as np
 
 SQRT3_2 = np.sqrt(3.0) / 2.0
 
+#: Refuse (before allocating) meshes with more vertices than this.
+MAX_VERTICES = 20_000_000
+
+
+def check_size(n_vertices: float, edge: float) -> None:
+    """Refuse, before allocating, a mesh of more than :data:`MAX_VERTICES` vertices."""
+    if not n_vertices < MAX_VERTICES:
+        from fabkit.errors import StageFailed
+
+        raise StageFailed(
+            f"the mesh would have about {n_vertices:.3g} vertices at edge length {edge:g}; the generators stop at {MAX_VERTICES:.0e}",
+            hint="surface.edge_length (larger) or a smaller region",
+        )
+
 
 def row_positions(breaks, edge: float) -> np.ndarray:
     """Distances of the rows: each interval of ``breaks`` split into steps near ``edge * sqrt(3)/2``.
@@ -32,6 +46,7 @@ def row_positions(breaks, edge: float) -> np.ndarray:
     (k,) float64, increasing, containing every value of ``breaks``
     """
     breaks = np.asarray(breaks, dtype=np.float64)
+    check_size((breaks[-1] - breaks[0]) / (edge * SQRT3_2), edge)
     out = [breaks[:1]]
     for r0, r1 in zip(breaks[:-1], breaks[1:]):
         m = max(1, int(round((r1 - r0) / (edge * SQRT3_2))))
@@ -104,7 +119,9 @@ def row_counts(lengths: np.ndarray, edge: float, minimum: int, stagger: bool) ->
     edge, so that consecutive rows of an open strip are offset by about half an
     edge in the middle (near-equilateral triangles rather than right ones).
     """
-    n = np.maximum(minimum, np.round(np.asarray(lengths, np.float64) / edge).astype(np.int64))
+    lengths = np.asarray(lengths, np.float64)
+    check_size(float(np.sum(lengths) / edge), edge)
+    n = np.maximum(minimum, np.round(lengths / edge).astype(np.int64))
     if stagger:
         for k in range(1, len(n)):
             if n[k] == n[k - 1]:

@@ -73,11 +73,12 @@ def _quads(section: Section, e: float):
     """Grid in Fermi coordinates: rows ``e`` apart, ``round(L sqrt(cosh w) / e)`` cells around."""
     from fabkit.hyperbolic import fermi_to_halfplane
     from fabkit.surfaces._common import finish_quads
-    from fabkit.surfaces._rows import grid_bends, grid_quads
+    from fabkit.surfaces._rows import check_size, grid_bends, grid_quads
 
     L, w = section.core_length, section.width
     n_rows = max(2, int(round(2 * w / e)) + 1)
     n_cols = max(6, int(round(L * np.sqrt(np.cosh(w)) / e)))
+    check_size(float(n_rows) * n_cols, e)
     s, r = np.meshgrid(L * np.arange(n_cols) / n_cols, np.linspace(-w, w, n_rows))
     z = fermi_to_halfplane(s.ravel(), r.ravel())
     return finish_quads(

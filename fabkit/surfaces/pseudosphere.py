@@ -83,11 +83,12 @@ def _quads(section: Section, e: float):
     cells around, so the sides along the horocycles run from ``e sqrt(y_max / y_min)`` (bottom)
     to ``e sqrt(y_min / y_max)`` (top)."""
     from fabkit.surfaces._common import finish_quads
-    from fabkit.surfaces._rows import grid_bends, grid_quads
+    from fabkit.surfaces._rows import check_size, grid_bends, grid_quads
 
     a, b = section.y_min, section.y_max
     n_rows = max(2, int(round(np.log(b / a) / e)) + 1)
     n_cols = max(6, int(round(PERIOD_X / (np.sqrt(a * b) * e))))
+    check_size(float(n_rows) * n_cols, e)
     heights = np.exp(np.linspace(np.log(a), np.log(b), n_rows))
     heights[0], heights[-1] = a, b
     x, y = np.meshgrid(PERIOD_X * np.arange(n_cols) / n_cols, heights)
