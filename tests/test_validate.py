@@ -194,3 +194,28 @@ def test_render_errors_do_not_lose_the_checks(monkeypatch):
 
     img = Image.open(io.BytesIO(images_from_arrays(art.arrays)["disk"]))
     assert img.size == (800, 600)
+
+
+def test_supports_left_to_the_slicer_turn_overhang_failures_into_warnings():
+    ins, _ = inputs_for(strutted_mushroom(struts=False))
+    p = params(renders=False)
+    p["supports_in_slicer"] = True
+    art = stage.run(p, ins, NullProgress())
+    over = {c["name"]: c for c in art.info["checks"]}["overhang"]
+    assert over["status"] == "warn" and "switch supports on in the slicer" in over["message"]
+    assert art.info["ok"] is True
+
+
+def test_params_take_the_section_and_the_support_plan():
+    from types import SimpleNamespace
+
+    recipe = SimpleNamespace(
+        validate=stage.Section(printer={"profile": "resin"}, slicer="prusaslicer"),
+        support=SimpleNamespace(spacing_mm=3.5, supports="auto"),
+    )
+    p = stage.params(recipe)
+    assert p["printer"]["profile"] == "resin" and p["slicer"] == "prusaslicer"
+    assert p["support_reach_mm"] == 3.5 and p["supports_in_slicer"] is False
+    import json
+
+    assert json.loads(json.dumps(p)) == p  # JSON-able: it is the cache key

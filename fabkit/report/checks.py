@@ -48,7 +48,13 @@ class CheckRun:
         return all(c["status"] != "fail" for c in self.checks)
 
 
-def run_checks(pm: PrintMesh, printer: dict, material: dict, slicer: str = "none", progress=None) -> CheckRun:
+#: Checks a slicer's own supports answer: with ``supports_in_slicer`` they warn instead of failing.
+SLICER_SUPPORTED = ("overhang", "islands")
+
+
+def run_checks(
+    pm: PrintMesh, printer: dict, material: dict, slicer: str = "none", progress=None, supports_in_slicer: bool = False
+) -> CheckRun:
     """Run every mesh check, then material (and the slicer when ``slicer`` is not ``"none"``).
 
     Parameters
@@ -61,6 +67,9 @@ def run_checks(pm: PrintMesh, printer: dict, material: dict, slicer: str = "none
     slicer : str
         ``"none"`` or a key of :data:`SLICERS`.
     progress : fabkit.progress.Progress, optional
+    supports_in_slicer : bool
+        The print leaves supports to the slicer (the recipe's ``support.supports:
+        none``): overhangs and islands then warn, naming the slicer setting.
     """
     checks, marks = [], {}
     steps = list(MESH_CHECKS.items())
@@ -68,6 +77,9 @@ def run_checks(pm: PrintMesh, printer: dict, material: dict, slicer: str = "none
         if progress is not None:
             progress.update(f"check {name}", fraction=i / (len(steps) + 1))
         found = fn(pm, printer)
+        if supports_in_slicer and name in SLICER_SUPPORTED and found.entry["status"] == "fail":
+            found.entry["status"] = "warn"
+            found.entry["message"] += "; switch supports on in the slicer (support.supports is 'none')"
         checks.append(found.entry)
         marks.update(found.marks)
     checks.append(check_material(pm, printer, material).entry)

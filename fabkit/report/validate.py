@@ -54,7 +54,8 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     params : dict
         The validate section (``printer``, ``material``, ``slicer``,
         ``renders``) plus ``support_reach_mm`` (how far a strut tip holds up
-        an overhang, mm; None without struts).
+        an overhang, mm; None without struts) and ``supports_in_slicer``
+        (overhangs and islands warn instead of failing).
     inputs : dict of Artifact
         By stage name; ``support`` is required.
     progress : fabkit.progress.Progress, optional
@@ -74,13 +75,14 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
 
     p = dict(params)
     reach = p.pop("support_reach_mm", None)
+    in_slicer = bool(p.pop("supports_in_slicer", False))
     section = Section(**p)
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
     material = resolve_material(section.material)
     final = Solid.from_artifact(inputs["support"])
     pm = print_mesh(final)
     pm.anchor_reach_mm = float(reach) if reach else 0.0
-    run = run_checks(pm, printer, material, slicer=section.slicer, progress=progress)
+    run = run_checks(pm, printer, material, slicer=section.slicer, progress=progress, supports_in_slicer=in_slicer)
     checks = list(run.checks)
     surface = embed = res = None
     if "embed" in inputs:

@@ -52,11 +52,12 @@ class Section(SectionModel):
 
 
 def params(recipe) -> dict:
-    """The validate section, and the strut reach the support stage planned with (mm)."""
+    """The validate section, the strut reach the support stage planned with (mm), and whether supports are left to the slicer."""
     out = recipe.validate.model_dump(mode="json")
     support = getattr(recipe, "support", None)
     reach = getattr(support, "spacing_mm", None) if support is not None else None
     out["support_reach_mm"] = float(reach) if reach is not None else None
+    out["supports_in_slicer"] = getattr(support, "supports", None) == "none"
     return out
 
 
