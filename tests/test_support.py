@@ -61,6 +61,8 @@ def check_body(s: Solid, self_intersections: bool = False) -> "object":
     assert man.status() == m.Error.NoError
     assert len(man.decompose()) == 1
     assert s.vertices[:, 2].min() == 0.0
+    # an STL stores float32: no two vertices may weld together there
+    assert len(np.unique(s.vertices.astype(np.float32), axis=0)) == len(s.vertices)
     if self_intersections:
         assert len(intersecting_pairs(s.vertices, s.faces)) == 0
     assert len(s.face_labels) == len(s.faces)
@@ -227,3 +229,92 @@ def test_local_minimum_gets_a_strut():
     strut = s.face_labels == s.info["label_names"].index("supports")
     xy = s.vertices[s.faces[strut]][..., :2].reshape(-1, 2)
     assert np.min(np.linalg.norm(xy - tip_xy, axis=1)) < 0.5
+
+
+def _ruffled_disk():
+    """A 2 mm thick disk of radius 30 whose height waves 5 times around: overhangs everywhere below."""
+    import manifold3d as m
+
+    def ruffle(v):
+        x, y, z = v
+        r, th = np.hypot(x, y), np.arctan2(y, x)
+        return (x, y, z + 8 * (r / 30) ** 2 * np.sin(5 * th))
+
+    return m.Manifold.cylinder(2, 30, 30, 96).refine_to_length(3.0).warp(ruffle)
+
+
+def test_struts_can_land_on_the_model():
+    """A torus standing upright: the top arc's underside is held from the bottom arc."""
+    import manifold3d as m
+
+    torus = m.Manifold.revolve(m.CrossSection.circle(3, 24).translate((12, 0)), 48).rotate((90, 0, 0))
+    s = stand(_solid(torus), StandOptions(base="none", supports="auto", orient="none"))
+    check_body(s)
+    assert s.info["supports_landing"]["model"] > 0
+    assert s.info["supports_landing"]["bed"] > 0
+
+
+def test_pedestal_auto_keeps_the_model_upright_or_flips_it():
+    s = stand(_solid(_ruffled_disk()), StandOptions(base="pedestal", supports="none", orient="auto"))
+    R = np.array(s.info["orientation"]["matrix"])
+    assert abs((R @ [0, 0, 1])[2]) == pytest.approx(1.0)
+
+
+def test_output_is_slicer_ready(tmp_path):
+    """Ruffled disk on a plate with struts: what PrusaSlicer, admesh and trimesh say of the STL."""
+    import shutil
+    import subprocess
+    import re
+
+    import trimesh
+
+    from fabkit.io.stl import stl_bytes
+
+    s = stand(_solid(_ruffled_disk()), StandOptions(base="plate", supports="auto", orient="none"))
+    check_body(s)
+    assert s.info["supports"] > 100
+    path = tmp_path / "ruffle.stl"
+    path.write_bytes(stl_bytes(s.vertices, s.faces))
+    mesh = trimesh.load_mesh(path, process=True)
+    assert mesh.is_volume
+    assert mesh.bounds[0, 2] == 0.0
+    if shutil.which("prusa-slicer"):
+        out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120).stdout
+        info = dict(re.findall(r"^(\w+) = +(.*)$", out, flags=re.M))
+        assert info["manifold"] == "yes" and int(info["number_of_parts"]) == 1
+        assert float(info["min_z"]) == 0.0
+    if shutil.which("admesh"):
+        out = subprocess.run(["admesh", str(path)], capture_output=True, text=True, timeout=120).stdout
+        stats = dict(re.findall(r"^([A-Za-z][A-Za-z ]*?)\s*:\s+(\d+)(?:\s|$)", out, flags=re.M))
+        for key in ("Edges fixed", "Facets reversed", "Backwards edges", "Degenerate facets"):
+            assert int(stats[key]) == 0, (key, stats[key])
+
+
+@pytest.mark.slow
+def test_prusaslicer_slices_a_supported_print(tmp_path):
+    import shutil
+    import subprocess
+
+    import manifold3d as m
+
+    from fabkit.io.stl import stl_bytes
+
+    if shutil.which("prusa-slicer") is None:
+        pytest.skip("prusa-slicer not installed")
+    cap = m.Manifold.cylinder(2, 8, 8, 32).translate((0, 0, 6))
+    stem = m.Manifold.cylinder(7, 2.5, 2.5, 24)
+    s = stand(_solid(cap + stem), StandOptions(base="plate", supports="auto", orient="none"))
+    assert s.info["supports"] > 5
+    stl, gcode = tmp_path / "mini.stl", tmp_path / "mini.gcode"
+    stl.write_bytes(stl_bytes(s.vertices, s.faces))
+    out = subprocess.run(
+        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(stl)], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    text = gcode.read_text()
+    assert "; estimated printing time" in text
+    import re
+
+    layer = float(re.search(r"^; layer_height = ([0-9.]+)", text, flags=re.M).group(1))
+    height = s.info["extents_mm"][2]
+    assert abs(text.count(";LAYER_CHANGE") - height / layer) <= 2  # every layer of the print is sliced

@@ -28,6 +28,11 @@ from typing import Any, Callable
 import numpy as np
 
 
+#: Outline vertices closer than this (mm) are merged after offsetting (Clipper's
+#: offsets leave near-duplicates that would weld together in a float32 STL).
+CLEAN_MM = 1e-3
+
+
 @dataclass(frozen=True)
 class BaseOptions:
     """Dimensions of the base kinds, mm."""
@@ -78,7 +83,7 @@ def _plate(model, opt: BaseOptions) -> BasePlan:
 
     ov = _overlap(opt)
     shadow = CrossSection.hull_points(_model_xy(model))
-    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments)
+    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments).simplify(CLEAN_MM)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
@@ -99,7 +104,7 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
     )
     band = model ^ slab
     shadow = CrossSection(band.project().to_polygons(), FillRule.Positive)
-    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments)
+    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments).simplify(CLEAN_MM)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,

@@ -227,9 +227,18 @@ def score_directions(
 
 
 def auto_orientation(
-    vertices: np.ndarray, faces: np.ndarray, overhang_deg: float, n_sphere: int = 200
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    overhang_deg: float,
+    n_sphere: int = 200,
+    directions: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Best rotation among the candidates of :func:`candidate_directions`.
+    """Best rotation among candidate "down" directions.
+
+    Parameters
+    ----------
+    directions : (k, 3) float64, optional
+        The candidates; default :func:`candidate_directions`.
 
     Ties (scores within 1e-9 relative) keep the earliest candidate, so a model
     that already stands well is left as it is.
@@ -238,7 +247,7 @@ def auto_orientation(
     -------
     (3, 3) float64 rotation matrix.
     """
-    D = candidate_directions(vertices, n_sphere=n_sphere)
+    D = candidate_directions(vertices, n_sphere=n_sphere) if directions is None else np.asarray(directions, float)
     _, _, score = score_directions(vertices, faces, D, overhang_deg)
     best = int(np.flatnonzero(score <= score.min() * (1 + 1e-9))[0])
     return rotation_down_to(D[best])

@@ -1,8 +1,9 @@
 """Support struts as geometry: where they go and what they look like.
 
-A strut holds one point of the model's underside. It is vertical: a short
-cone (the head) from a thin tip pushed ``tip_depth`` into the model down to a
-pillar, the pillar, and at the bottom one of
+A strut holds one point of the model's underside. It is vertical, one solid of
+revolution (so no internal faces where its pieces meet): a short
+cone (the head) from a thin tip, sunk half its diameter into the model, down to
+a pillar, the pillar, and at the bottom one of
 
 * a foot cone on the bed (twice the pillar's diameter, for adhesion),
 * the pillar running ``overlap`` into the base,
@@ -13,8 +14,9 @@ The thin tips break off; everything is unioned with the model by the caller
 in one ``Manifold.batch_boolean``.
 
 Support points (:func:`support_points`): faces steeper than ``overhang_deg``
-from the vertical and facing down, sampled one per ``spacing_mm`` cube of
-space (the face nearest the area centroid of the cube's overhang), and the
+from the vertical and facing down, sampled evenly by area and thinned to one
+point per ``spacing_mm`` cube of space (the sample nearest the area centroid
+of the cube's overhang), and the
 mesh's local minima (vertices below all their neighbours), which need a strut
 whatever their slope.
 """
@@ -168,48 +170,57 @@ def support_points(
     return SupportPoints(points=pts, kinds=kinds, dropped=dropped)
 
 
-def _cone(z0: float, z1: float, r0: float, r1: float, xy, seg: int):
-    """Frustum from radius r0 at z0 up to r1 at z1, on the vertical through xy."""
-    from manifold3d import Manifold
-
-    return Manifold.cylinder(z1 - z0, r0, r1, seg).translate((float(xy[0]), float(xy[1]), float(z0)))
-
-
-def strut_parts(
-    top: np.ndarray, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4
-) -> list:
-    """The solids of one strut (a list of Manifolds, to be unioned by the caller).
+def strut_profile(
+    z_top: float, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4
+) -> np.ndarray:
+    """The (r, z) outline of one strut, from the axis at the bottom round to the axis at the tip.
 
     Parameters
     ----------
-    top : (3,) float64, mm
-        The supported point on the model's underside.
+    z_top : float, mm
+        Height of the supported point on the model's underside.
     bottom_z : float, mm
         Where the strut ends: 0 on the bed, the base's top, or the model below.
     bottom : {"bed", "base", "model"}
     overlap_mm : float
         How far the pillar runs into the base.
+
+    Returns
+    -------
+    (p, 2) float64, mm
+        A simple polygon, counter-clockwise, with r >= 0; revolved about the
+        z axis it is the strut, one closed solid (no internal faces).
     """
-    seg = options.circular_segments
     r_tip, r_pil = 0.5 * options.tip_mm, 0.5 * options.pillar_mm
     depth = 0.5 * options.tip_mm  # tips sink this far into the model
-    xy = top[:2]
-    z_top = float(top[2])
     length = z_top - bottom_z
     head = min(options.head_mm, 0.5 * length) if bottom == "model" else min(options.head_mm, length)
-    parts = [_cone(z_top - head, z_top + depth, r_pil, r_tip, xy, seg)]
-    z_pillar_top = z_top - head
+    z_head = z_top - head
     if bottom == "bed":
-        foot_h = min(options.pillar_mm, max(z_pillar_top, 0.0))
-        if foot_h > 0:
-            parts.append(_cone(0.0, foot_h, options.pillar_mm, r_pil, xy, seg))
-        z_pillar_bottom = foot_h
+        foot_h = min(options.pillar_mm, max(z_head, 0.0))
+        r_foot = options.pillar_mm if foot_h > 0 else r_pil
+        lower = [(0.0, 0.0), (r_foot, 0.0)] + ([(r_pil, foot_h)] if foot_h < z_head - 1e-6 else [])
     elif bottom == "base":
-        z_pillar_bottom = bottom_z - overlap_mm
-    else:  # model below: an inverted head with its tip in the model
-        low_head = head
-        parts.append(_cone(bottom_z - depth, bottom_z + low_head, r_tip, r_pil, xy, seg))
-        z_pillar_bottom = bottom_z + low_head
-    if z_pillar_top - z_pillar_bottom > 1e-3:
-        parts.append(_cone(z_pillar_bottom, z_pillar_top, r_pil, r_pil, xy, seg))
-    return parts
+        lower = [(0.0, bottom_z - overlap_mm), (r_pil, bottom_z - overlap_mm)]
+    else:  # an inverted head with its tip in the model below
+        z_low = bottom_z + head
+        lower = [(0.0, bottom_z - depth), (r_tip, bottom_z - depth)] + (
+            [(r_pil, z_low)] if z_low < z_head - 1e-6 else []
+        )
+    upper = [(r_pil, z_head), (r_tip, z_top + depth), (0.0, z_top + depth)]
+    return np.array(lower + upper, dtype=np.float64)
+
+
+def strut_solid(top: np.ndarray, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4):
+    """One strut as a ``manifold3d.Manifold``: :func:`strut_profile` revolved, moved under ``top``.
+
+    Parameters
+    ----------
+    top : (3,) float64, mm
+        The supported point on the model's underside.
+    """
+    from manifold3d import CrossSection, Manifold
+
+    prof = strut_profile(float(top[2]), bottom_z, bottom, options, overlap_mm)
+    solid = Manifold.revolve(CrossSection([prof]), options.circular_segments)
+    return solid.translate((float(top[0]), float(top[1]), 0.0))

@@ -29,8 +29,11 @@ from fabkit.fab.orient import (
     figures,
     rotation_from_euler_deg,
 )
-from fabkit.fab.struts import StrutOptions, strut_parts, support_points
+from fabkit.fab.struts import StrutOptions, strut_solid, support_points
 from fabkit.mesh import Solid
+
+#: Edges shorter than this (mm) are collapsed after the union.
+CLEAN_MM = 1e-4
 
 
 @dataclass(frozen=True)
@@ -42,7 +45,8 @@ class StandOptions:
     base : {"plate", "pedestal", "rim", "none"}
     supports : {"auto", "none"}
     orient : "auto", "none" or (3,) Euler angles in degrees (see
-        :func:`fabkit.fab.orient.rotation_from_euler_deg`)
+        :func:`fabkit.fab.orient.rotation_from_euler_deg`); "auto" on a
+        pedestal only chooses between up and upside down
     base_options, strut_options : dimensions in mm
     """
 
@@ -53,12 +57,18 @@ class StandOptions:
     strut_options: StrutOptions = field(default_factory=StrutOptions)
 
 
-def _rotation(orient, vertices, faces, overhang_deg) -> np.ndarray:
+#: ``orient: auto`` on a pedestal only chooses between the model's up and
+#: upside down: a pedestal holds a disk or a coral as it was made, from below.
+PEDESTAL_DIRECTIONS = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+
+
+def _rotation(orient, vertices, faces, overhang_deg, base: str) -> np.ndarray:
     if isinstance(orient, str):
         if orient == "none":
             return np.eye(3)
         if orient == "auto":
-            return auto_orientation(vertices, faces, overhang_deg)
+            dirs = PEDESTAL_DIRECTIONS if base == "pedestal" else None
+            return auto_orientation(vertices, faces, overhang_deg, directions=dirs)
         raise ValueError(f"orient must be 'auto', 'none' or [rx, ry, rz] degrees, got {orient!r}")
     return rotation_from_euler_deg(orient)
 
@@ -172,7 +182,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     names = names + [f"region {i}" for i in range(len(names), n_lab)]
 
     say("orienting")
-    R = _rotation(options.orient, V0, F, so.overhang_deg)
+    R = _rotation(options.orient, V0, F, so.overhang_deg, options.base)
     V = V0 @ R.T
     lo, hi = V.min(axis=0), V.max(axis=0)
     V = V - np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
@@ -223,7 +233,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
                 kind, z_bottom = "base", z_base
             else:
                 kind, z_bottom = "bed", 0.0
-            parts.extend(strut_parts(p, z_bottom, kind, so, overlap_mm=overlap))
+            parts.append(strut_solid(p, z_bottom, kind, so, overlap_mm=overlap))
             tips.append(p)
             n_struts += 1
             n_landing[kind] += 1
@@ -232,6 +242,9 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
 
     say(f"union of {len(parts)} solids")
     united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
+    # Collapse the slivers the union leaves where struts cut faces (edges far
+    # below print resolution), so that no two vertices meet in float32.
+    united = united.simplify(CLEAN_MM)
     status = united.status()
     if status.name != "NoError":
         raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status.name})")
@@ -245,6 +258,13 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     out = united.to_mesh64()
     Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
     Fout = np.asarray(out.tri_verts, np.int64).copy()
+    n32 = len(np.unique(Vout.astype(np.float32), axis=0))
+    if n32 != len(Vout):
+        raise StageFailed(
+            f"support: {len(Vout) - n32} vertices of the result coincide in float32 (as an STL stores them); "
+            "the STL would not be manifold",
+            hint="support.spacing_mm or support.orient (struts meeting the model differently)",
+        )
     z_shift = Vout[:, 2].min()
     Vout[:, 2] -= z_shift
 

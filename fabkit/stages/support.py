@@ -27,7 +27,8 @@ class Section(SectionModel):
         "auto",
         description=(
             "how the print lies on the bed: 'auto' (least overhang area, most bed contact, among the "
-            "convex hull's large faces and 200 directions), 'none' (as thickened), or [rx, ry, rz] in "
+            "convex hull's large faces and 200 directions; on a pedestal only up or upside down), "
+            "'none' (as thickened), or [rx, ry, rz] in "
             "degrees (about the fixed x, then y, then z axis)"
         ),
     )
