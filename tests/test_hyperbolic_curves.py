@@ -133,3 +133,20 @@ def test_triangle_area_far_out_in_the_half_plane():
     ref = hb.triangle_area("upper_half_plane", *tri)
     for lam in (np.exp(35.0), np.exp(-35.0)):
         np.testing.assert_allclose(hb.triangle_area("upper_half_plane", *(lam * tri + 3.0 * lam)), ref, rtol=1e-9)
+
+
+def test_fermi_disk_is_the_reflected_cayley_image():
+    s, r = np.array([-1.3, 0.2, 2.0]), np.array([0.4, -0.9, 1.1])
+    np.testing.assert_allclose(hb.fermi_to_poincare(s, r), np.conj(hb.halfplane_to_poincare(hb.fermi_to_halfplane(s, r))), atol=1e-14)
+
+
+def test_geodesic_arc_is_a_geodesic():
+    z, w = 0.6 + 0.1j, -0.2 - 0.7j
+    pts = hb.geodesic_arc(z, w, 101)
+    assert pts[0] == z and pts[-1] == w
+    steps = hb.poincare_distance(pts[:-1], pts[1:])
+    np.testing.assert_allclose(steps, hb.poincare_distance(np.complex128(z), np.complex128(w)) / 100, rtol=1e-9)
+    # on the circle orthogonal to the unit circle: in the Klein model the arc is a straight chord
+    k = hb.poincare_to_klein(pts)
+    cross = ((k[1:] - k[0]) * np.conj(k[-1] - k[0])).imag
+    np.testing.assert_allclose(cross, 0, atol=1e-12)

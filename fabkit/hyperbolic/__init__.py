@@ -47,6 +47,7 @@ from fabkit.hyperbolic.curves import (
     circle_points,
     fermi_to_halfplane,
     fermi_to_poincare,
+    geodesic_arc,
     geodesic_point,
     halfplane_to_fermi,
     horocycle_points,

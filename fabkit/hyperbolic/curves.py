@@ -24,6 +24,7 @@ __all__ = [
     "fermi_to_poincare",
     "halfplane_to_fermi",
     "geodesic_point",
+    "geodesic_arc",
     "circle_points",
     "hypercycle_points",
     "horocycle_points",
@@ -96,6 +97,23 @@ def geodesic_point(z, w, t) -> np.ndarray:
     w0 = (w - z) / (1.0 - np.conj(z) * w)
     p = np.tanh(np.asarray(t, dtype=np.float64) / 2.0) * w0 / np.abs(w0)
     return (p + z) / (1.0 + np.conj(z) * p)
+
+
+def geodesic_arc(z: complex, w: complex, n: int) -> np.ndarray:
+    """``n`` points equally spaced in distance along the geodesic segment from ``z`` to ``w`` (disk).
+
+    Returns
+    -------
+    (n,) complex128, the first ``z`` and the last ``w``
+    """
+    z = complex(z)
+    w = complex(w)
+    d = float(distance("poincare_disk", np.complex128(z), np.complex128(w)))
+    if d == 0.0:
+        return np.full(n, z, dtype=np.complex128)
+    pts = geodesic_point(np.complex128(z), np.complex128(w), np.linspace(0.0, d, n))
+    pts[-1] = w
+    return pts
 
 
 def circle_points(radius, theta, centre: complex = 0j) -> np.ndarray:
