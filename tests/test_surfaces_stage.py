@@ -1,5 +1,5 @@
 """The surface stage: params round-trip through JSON, run returns the kind's mesh as an artifact;
-and, slow, every kind at its defaults (about 50 000 faces) against the closed forms."""
+and every kind at its defaults (about 50 000 faces) against the closed forms."""
 
 from types import SimpleNamespace
 
@@ -50,7 +50,7 @@ def test_run_round_trips_through_an_artifact(section, tmp_path):
     assert art_mod.to_bytes(stage.run(params, {}, NullProgress())) == art_mod.to_bytes(art)
 
 
-@pytest.mark.slow
+# Each default mesh (about 50 000 faces) takes well under a second: not marked slow.
 @pytest.mark.parametrize("mod", [disk, annulus, strip, pseudosphere, cylinder, geodesics], ids=lambda m: m.KIND)
 def test_defaults_against_closed_forms(mod):
     sec = mod.Section()
