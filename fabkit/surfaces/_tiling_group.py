@@ -116,14 +116,14 @@ def enumerate_triangles(space: Space, tri: np.ndarray, max_distance: float, max_
     found = [np.eye(3)[None]]
     centres = [centre0[None]]
     frontier = found[0]
-    tol = 1e-6
     while len(frontier):
-        children = np.einsum("fij,mjk->fmik", frontier, mirrors).reshape(-1, 3, 3)
+        children = reorthonormalise(space, np.einsum("fij,mjk->fmik", frontier, mirrors).reshape(-1, 3, 3))
         cc = children @ centre0
         keep = space.distance(space.origin, cc) <= max_distance + 1e-9
         children, cc = children[keep], cc[keep]
         if not len(children):
             break
+        tol = 1e-7 * max(1.0, float(np.abs(cc).max()))  # distinct centres are 0.1 or more apart
         known = cKDTree(np.concatenate(centres))
         dist, _ = known.query(cc, distance_upper_bound=tol)
         new = ~np.isfinite(dist)
@@ -136,6 +136,32 @@ def enumerate_triangles(space: Space, tri: np.ndarray, max_distance: float, max_
         if sum(len(f) for f in found) > max_count:
             raise ValueError(f"the patch needs more than {max_count:,} triangles of the group; shrink radius or depth")
     return np.concatenate(found)
+
+
+def reorthonormalise(space: Space, G: np.ndarray) -> np.ndarray:
+    """Project isometry matrices (t, 3, 3) back onto the group, against drift over long products.
+
+    Gram-Schmidt on the columns in the space's form: the last column (the image
+    of the origin) first, then the two others, so that ``G^T form G = form``
+    (for the flat plane, the 2x2 linear part is made orthonormal).
+    """
+    G = G.copy()
+    if space.K == 0:
+        a = G[:, :2, 0]
+        a /= np.linalg.norm(a, axis=1)[:, None]
+        b = G[:, :2, 1] - np.einsum("ti,ti->t", G[:, :2, 1], a)[:, None] * a
+        b /= np.linalg.norm(b, axis=1)[:, None]
+        G[:, :2, 0], G[:, :2, 1] = a, b
+        G[:, 2, :] = [0.0, 0.0, 1.0]
+        return G
+    cols = [G[:, :, 0], G[:, :, 1], G[:, :, 2]]
+    c2 = cols[2] / np.sqrt(np.abs(space.dot(cols[2], cols[2])))[:, None]
+    n2 = space.dot(c2, c2)[:, None]  # -1 or +1
+    c0 = cols[0] - (space.dot(cols[0], c2)[:, None] / n2) * c2
+    c0 /= np.sqrt(space.dot(c0, c0))[:, None]
+    c1 = cols[1] - (space.dot(cols[1], c2)[:, None] / n2) * c2 - space.dot(cols[1], c0)[:, None] * c0
+    c1 /= np.sqrt(space.dot(c1, c1))[:, None]
+    return np.stack([c0, c1, c2], axis=-1)
 
 
 def _normalise(space: Space, X: np.ndarray) -> np.ndarray:

@@ -319,7 +319,9 @@ def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
     is_b = np.concatenate(is_b)
     # merge the boundary points of neighbouring tiles
     bidx = np.flatnonzero(is_b)
-    labels, first = cluster(pts[bidx], 1e-6 * edge_length)
+    # points of one mesh are at least edge_length / 3 apart; the copies of a point differ by rounding,
+    # which grows with the size of the coordinates (cosh of the distance from the centre)
+    labels, first = cluster(pts[bidx], 1e-6 * edge_length * max(1.0, float(np.abs(pts).max())))
     new_id = np.empty(len(pts), np.int64)
     n_b = len(first)
     new_id[bidx] = labels

@@ -81,13 +81,17 @@ def _all_tiles(pattern: Pattern, max_distance: float) -> _Tiles:
     mats = np.concatenate(mats)
     types = np.concatenate(types).astype(np.int64)
     cents = _normalise(space, np.concatenate(cents))
-    _, first = cluster(cents, 1e-6)
+    _, first = cluster(cents, 1e-7 * max(1.0, float(np.abs(cents).max())))  # distinct centres: 0.1 or more apart
     first = np.sort(first)
     mats, types, cents = mats[first], types[first], cents[first]
-    corners = []
-    for M, t in zip(mats, types):
-        c = _normalise(space, pattern.types[t].corners @ M.T)
-        corners.append(c if np.linalg.det(M) > 0 else c[::-1])
+    corners: list = [None] * len(mats)
+    det = np.linalg.det(mats)
+    for t, tt in enumerate(pattern.types):
+        idx = np.flatnonzero(types == t)
+        c = _normalise(space, np.einsum("tij,nj->tni", mats[idx], tt.corners))
+        c[det[idx] < 0] = c[det[idx] < 0][:, ::-1]
+        for i, ci in zip(idx, c):
+            corners[i] = ci
     return _Tiles(mats, types, cents, corners)
 
 
@@ -95,10 +99,12 @@ def _topology(tiles: _Tiles):
     """Corner ids per tile, corner points, tile edges and the tiles on each side."""
     sizes = np.array([len(c) for c in tiles.corners])
     flat = np.concatenate(tiles.corners)
-    labels, first = cluster(flat, 1e-6)
+    labels, first = cluster(flat, 1e-7 * max(1.0, float(np.abs(flat).max())))
     offsets = np.concatenate([[0], np.cumsum(sizes)])
-    corner_ids = [labels[offsets[i] : offsets[i + 1]] for i in range(len(sizes))]
-    pairs = np.concatenate([np.stack([c, np.roll(c, -1)], -1) for c in corner_ids])
+    corner_ids = np.split(labels, offsets[1:-1])
+    nxt = np.arange(1, len(flat) + 1)
+    nxt[offsets[1:] - 1] = offsets[:-1]  # the last corner of a tile is followed by its first
+    pairs = np.stack([labels, labels[nxt]], -1)
     owner = np.repeat(np.arange(len(sizes)), sizes)
     key = np.sort(pairs, axis=1)
     edges, inverse = np.unique(key, axis=0, return_inverse=True)

@@ -109,12 +109,19 @@ def soccer_geometry(K: int, flat_edge: float = 0.3344) -> tuple[int, float, floa
     n = SOCCER_N[K]
     if K == 0:
         return n, flat_edge, flat_edge  # regular hexagons: circumradius = edge
-    from scipy.optimize import brentq
-
     _, b, _ = triangle_sides(K, 2, 3, n)
     f = np.sinh if K < 0 else np.sin
     finv = np.arcsinh if K < 0 else np.arcsin
-    x = brentq(lambda x: f(b - x) - f(x) * np.sin(np.pi / n), 1e-9, b, xtol=1e-15, rtol=1e-15)
+    lo, hi = 0.0, b  # f(b - x) - f(x) sin(pi/n) falls from + to - on [0, b]: bisect
+    for _ in range(200):
+        x = 0.5 * (lo + hi)
+        if f(b - x) - f(x) * np.sin(np.pi / n) > 0:
+            lo = x
+        else:
+            hi = x
+        if hi - lo < 1e-16:
+            break
+    x = 0.5 * (lo + hi)
     return n, float(x), float(2.0 * finv(f(x) * np.sin(np.pi / n)))
 
 
