@@ -124,7 +124,8 @@ def enumerate_triangles(space: Space, tri: np.ndarray, max_distance: float, max_
         if not len(children):
             break
         tol = 1e-7 * max(1.0, float(np.abs(cc).max()))  # distinct centres are 0.1 or more apart
-        known = cKDTree(np.concatenate(centres))
+        # a neighbour of layer k lies in layer k - 1, k or k + 1: check the last two only
+        known = cKDTree(np.concatenate(centres[-2:]))
         dist, _ = known.query(cc, distance_upper_bound=tol)
         new = ~np.isfinite(dist)
         children, cc = children[new], cc[new]
