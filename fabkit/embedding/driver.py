@@ -193,7 +193,7 @@ def _report_fn(progress, t0: float, fraction: Callable[[], float | None]):
     return report
 
 
-def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=None) -> Embedding:
+def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=None, start_positions: np.ndarray | None = None) -> Embedding:
     """Find positions in R^3 whose spring lengths match the intrinsic targets.
 
     Parameters
@@ -201,6 +201,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     mesh : IntrinsicMesh
     options : EmbedOptions
     progress : fabkit.progress.Progress or None
+    start_positions : (n, 3) float64 or None
+        Start here instead of at ``options.start`` (the schedule is then ``none``).
 
     Returns
     -------
@@ -250,6 +252,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     movable[pinned] = False
 
     schedule = options.schedule
+    if start_positions is not None:
+        schedule = "none"
     if schedule == "auto":
         schedule = "grow" if (options.solver == "default" and mesh.period is None) else "none"
     start = options.start
@@ -318,7 +322,9 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         _update_gap(rep, x, options, h)
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
     elif schedule == "none":
-        x = STARTS[start](mesh, rng)
+        x = STARTS[start](mesh, rng) if start_positions is None else np.array(start_positions, dtype=np.float64, copy=True).reshape(n, 3)
+        if start_positions is not None:
+            start = "given"
         state["fraction"] = None
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
     else:

@@ -21,6 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (k, 3) arrays (faster than numpy.cross on small rows)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def _scatter(n: int, idx: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Sum rows of ``f`` (k, 3) into an (n, 3) array at rows ``idx`` (deterministic)."""
     out = np.empty((n, 3))
@@ -204,7 +213,7 @@ class Hinge:
         f = self.faces
         a, b, c = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
         u, v = b - a, c - a
-        N = np.cross(u, v)
+        N = cross(u, v)
         # n = N / sqrt(|N|^2 + eps^2): the unit normal, kept smooth through degenerate faces.
         norm = np.sqrt(np.einsum("ij,ij->i", N, N) + self.eps**2)
         nrm = N / norm[:, None]
@@ -216,8 +225,8 @@ class Hinge:
         for k in range(3):
             dn[:, k] = self.weight * (np.bincount(self.fa, weights=diff[:, k], minlength=m) - np.bincount(self.fb, weights=diff[:, k], minlength=m))
         gN = (dn - np.einsum("ij,ij->i", dn, nrm)[:, None] * nrm) / norm[:, None]  # (I - n n^T) dn / s
-        gb = np.cross(v, gN)
-        gc = np.cross(gN, u)
+        gb = cross(v, gN)
+        gc = cross(gN, u)
         ga = -(gb + gc)
         n = len(x)
         grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)

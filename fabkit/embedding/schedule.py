@@ -119,9 +119,9 @@ def extrapolate(x: np.ndarray, dist: np.ndarray, placed: np.ndarray, target: np.
 
     A new vertex in a face with two placed vertices p, q goes where the face
     unfolds flat across pq from the placed face on pq's other side, at its
-    exact distances from p and q (the mean over such faces). A new vertex
-    with no such face goes to the mean over its placed neighbours p of
-    ``x_p + l_vp * outward(p)``.
+    exact distances from p and q (the mean over such faces). Only when no
+    such face exists, the new vertices go to the mean over their placed
+    neighbours p of ``x_p + l_vp * outward(p)``.
 
     Returns
     -------
@@ -138,9 +138,10 @@ def extrapolate(x: np.ndarray, dist: np.ndarray, placed: np.ndarray, target: np.
             for c in range(3):
                 acc[:, c] = np.bincount(v, weights=guess[:, c], minlength=n)
             cnt = np.bincount(v, minlength=n).astype(float)
-        rest = todo & (cnt == 0)
-        e = rest[src] & placed[dst]
-        if np.any(e):
+        # The outward fallback only when no face can be unfolded: a vertex with one placed
+        # neighbour waits for the next layer, where its unfolded neighbours place it.
+        e = todo[src] & placed[dst]
+        if not np.any(cnt > 0) and np.any(e):
             direction = outward_directions(x, dist, placed, src, dst)
             v, p, ell = src[e], dst[e], length[e]
             guess = x[p] + ell[:, None] * direction[p]

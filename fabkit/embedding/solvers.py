@@ -3,7 +3,9 @@
 Every solver has the signature ``solver(energy, x0, free, stop, *, floor_z,
 report, **options) -> SolveResult`` and is listed in :data:`SOLVERS`:
 
-* ``lbfgs``: scipy's L-BFGS-B on the free coordinates, the floor as a bound;
+* ``lbfgs``: limited-memory BFGS in numpy with a backtracking line search,
+  the floor kept by projection;
+* ``lbfgs_scipy``: scipy's L-BFGS-B on the free coordinates, the floor as a bound;
 * ``gradient_descent``: the paper's fixed step ``x <- x - eta grad E``;
 * ``dynamics``: the paper's damped second-order dynamics (heavy ball:
   ``v <- mu v - eta grad E``, ``x <- x + v``).
@@ -75,7 +77,7 @@ def _noreport(i, e, rms, mx) -> None:
     return None
 
 
-def lbfgs(
+def lbfgs_scipy(
     energy: Energy,
     x0: np.ndarray,
     free: np.ndarray,
@@ -86,7 +88,7 @@ def lbfgs(
     memory: int = 20,
     check_every: int = 1,
 ) -> SolveResult:
-    """Minimise with scipy's L-BFGS-B over the free vertices.
+    """Minimise with scipy's L-BFGS-B over the free vertices (the floor as a bound).
 
     Parameters
     ----------
@@ -153,6 +155,125 @@ def lbfgs(
     return SolveResult(x, state["it"], reason, rms, mx)
 
 
+def _two_loop(g: np.ndarray, S: list, Y: list, gamma: float) -> np.ndarray:
+    q = g.copy()
+    alphas = []
+    for s_, y_ in zip(reversed(S), reversed(Y)):
+        rho = 1.0 / float(np.dot(y_, s_))
+        a = rho * float(np.dot(s_, q))
+        alphas.append((a, rho))
+        q -= a * y_
+    q *= gamma
+    for (s_, y_), (a, rho) in zip(zip(S, Y), reversed(alphas)):
+        b = rho * float(np.dot(y_, q))
+        q += (a - b) * s_
+    return q
+
+
+def lbfgs(
+    energy: Energy,
+    x0: np.ndarray,
+    free: np.ndarray,
+    stop: Stop,
+    *,
+    floor_z: float | None = None,
+    report: Report = _noreport,
+    memory: int = 10,
+    max_step: float | None = None,
+) -> SolveResult:
+    """Limited-memory BFGS over the free vertices, with a backtracking (Armijo) line search.
+
+    A numpy implementation (two-loop recursion, O(memory * n) per
+    iteration): on these meshes scipy's L-BFGS-B spends more time in its own
+    bookkeeping than in the energy. The floor is kept by projecting every
+    trial point onto ``z >= floor_z``.
+
+    Parameters
+    ----------
+    energy : Energy
+    x0 : (n, 3) float64
+    free : (f,) int64
+        Vertices that move; the others stay at ``x0``.
+    stop : Stop
+    floor_z : float or None
+    memory : int
+        Number of correction pairs kept.
+    max_step : float or None, hyperbolic units
+        Largest move of any vertex in one step (default: the median rest length of the stop's edges).
+    """
+    x = np.array(x0, dtype=np.float64, copy=True)
+    free = np.asarray(free, dtype=np.int64)
+    ok, rms, mx = stop.converged(x)
+    if ok or len(free) == 0:
+        return SolveResult(x, 0, "converged" if ok else "nothing_free", rms, mx)
+    cap = float(max_step) if max_step is not None else (float(np.median(stop.rest)) if len(stop.rest) else 1.0)
+
+    def fg(v: np.ndarray) -> tuple[float, np.ndarray]:
+        x[free] = v.reshape(-1, 3)
+        e, g = energy.value_grad(x)
+        return e, g[free].ravel()
+
+    def project(v: np.ndarray) -> np.ndarray:
+        if floor_z is not None:
+            z = v[2::3]
+            np.maximum(z, floor_z, out=z)
+        return v
+
+    v = project(x[free].ravel().copy())
+    f, g = fg(v)
+    S: list[np.ndarray] = []
+    Y: list[np.ndarray] = []
+    gamma = 1.0 / lipschitz_estimate(energy, len(x))
+    reason = "max_iterations"
+    it = 0
+    fails = 0
+    while it < stop.max_iterations:
+        d = -_two_loop(g, S, Y, gamma)
+        slope = float(np.dot(g, d))
+        if not slope < 0:
+            S.clear(), Y.clear()
+            d, slope = -gamma * g, -gamma * float(np.dot(g, g))
+        biggest = float(np.max(np.abs(d)))
+        t = min(1.0, cap / biggest) if biggest > 0 else 1.0
+        accepted = False
+        for _ in range(30):
+            v_new = project(v + t * d)
+            f_new, g_new = fg(v_new)
+            if np.isfinite(f_new) and f_new <= f + 1e-4 * t * slope:
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            x[free] = v.reshape(-1, 3)
+            if S:
+                S.clear(), Y.clear()
+                fails += 1
+                if fails <= 3:
+                    continue
+            reason = "stalled"
+            break
+        s_, y_ = v_new - v, g_new - g
+        sy = float(np.dot(s_, y_))
+        if sy > 1e-12 * float(np.linalg.norm(s_) * np.linalg.norm(y_)):
+            S.append(s_), Y.append(y_)
+            if len(S) > memory:
+                S.pop(0), Y.pop(0)
+            gamma = sy / float(np.dot(y_, y_))
+        v, f, g = v_new, f_new, g_new
+        it += 1
+        ok, rms, mx = stop.converged(x)
+        report(it, f, rms, mx)
+        if ok:
+            reason = "converged"
+            break
+        if time.monotonic() > stop.deadline:
+            reason = "time_limit"
+            break
+    x[free] = v.reshape(-1, 3)
+    ok, rms, mx = stop.converged(x)
+    return SolveResult(x, it, "converged" if ok else reason, rms, mx)
+
+
 def lipschitz_estimate(energy: Energy, n: int) -> float:
     """Upper bound of the springs' Hessian norm (Gershgorin): 2 max_i sum_j k_ij."""
     from fabkit.embedding.energy import Springs
@@ -216,6 +337,7 @@ def dynamics(
 
 SOLVERS: dict[str, Callable[..., SolveResult]] = {
     "lbfgs": lbfgs,
+    "lbfgs_scipy": lbfgs_scipy,
     "gradient_descent": gradient_descent,
     "dynamics": dynamics,
 }
