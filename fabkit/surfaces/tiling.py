@@ -31,6 +31,15 @@ ball is turned (an isometry) so that the pole is the centroid of one face,
 sphere; in ``uv`` the pole face and a few of its neighbours, whose images are
 far from straight triangles, are not.
 
+Meshing (:mod:`~fabkit.surfaces._tiling_mesh`): each tile type is meshed
+once and moved onto its tiles by the group, so tiles sharing an edge share
+its vertices; every tile edge is a chain of mesh edges. The automatic
+``edge_length`` is the shortest tile edge / 8, longer if the patch would pass
+40 000 faces. At a tile corner of angle a the mesh cannot do better than an
+edge ratio of 2 sin(a/2) and a smallest angle of a: the (2,3,7) tiling's
+pi/7 corners bound them by 0.445 and 25.7 degrees. Triangles only
+(``mesh: quad`` is refused).
+
 Besides the common figures, ``info`` holds ``tile_counts`` (tiles per type),
 ``n_tiles``, ``tile_edge_length``, ``face_tile`` (the tile index of each face,
 a list of m ints), ``tile_edges`` (the mesh edges that lie on tile edges, a
