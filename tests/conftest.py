@@ -1,0 +1,31 @@
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def repo_root() -> Path:
+    return REPO
+
+
+TINY_PSEUDOSPHERE = """\
+name: tiny
+surface: {kind: pseudosphere, y_min: 0.8, y_max: 2.5, edge_length: 0.3}
+embed: {seed: 0}
+thicken: {size_mm: 40, thickness_mm: 1.6}
+simplify: {max_faces: 20000}
+support: {base: plate}
+"""
+
+
+@pytest.fixture
+def tiny_recipe(tmp_path) -> Path:
+    """A pseudosphere small enough to build end to end in seconds."""
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY_PSEUDOSPHERE)
+    return path

@@ -1,0 +1,150 @@
+"""The runner on a real (tiny) recipe: reruns only what changed, explains why, survives damage."""
+
+import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fabkit.runner import build
+
+ALL = ["surface", "embed", "check", "thicken", "simplify", "support", "validate"]
+
+
+def run(recipe, tmp_path, **kw):
+    return build(recipe, cache_dir=tmp_path / "cache", prints_dir=tmp_path / "prints", **kw)
+
+
+def sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """One tiny build shared by the tests that only read it."""
+    from tests.conftest import TINY_PSEUDOSPHERE
+
+    tmp = tmp_path_factory.mktemp("built")
+    recipe = tmp / "tiny.yaml"
+    recipe.write_text(TINY_PSEUDOSPHERE)
+    first = build(recipe, cache_dir=tmp / "cache", prints_dir=tmp / "prints")
+    return tmp, recipe, first
+
+
+def test_first_build_runs_every_stage_and_writes_the_outputs(built):
+    tmp, recipe, first = built
+    assert first.error is None or "fails these checks" in first.error, first.error
+    assert first.ran == ALL
+    out = tmp / "prints" / "tiny"
+    for name in ["tiny.stl", "tiny.3mf", "surface.ply", "report.json", "report.html"]:
+        assert (out / name).is_file(), name
+    report = json.loads((out / "report.json").read_text())
+    assert report["surface"]["model"] == "upper_half_plane"
+    assert report["surface"]["period"]["type"] == "translation_x"
+    for key in ("residual_rms", "residual_max", "seconds", "iterations", "stop_reason"):
+        assert key in report["embed"]
+    assert report["print"]["scale_mm"] > 0
+    assert report["print"]["thickness_mm"] == 1.6
+    assert isinstance(report["checks"], list) and report["checks"]
+    assert {"name", "status", "value", "limit", "unit", "message"} <= set(report["checks"][0])
+    assert report["ok"] == all(c["status"] != "fail" for c in report["checks"])
+    assert not list(out.glob("*.tmp")), "no temporary file is left behind"
+
+
+def test_second_build_reruns_nothing(built):
+    tmp, recipe, first = built
+    before = sha(tmp / "prints" / "tiny" / "tiny.stl")
+    second = run(recipe, tmp)
+    assert second.ran == []
+    assert not second.published
+    assert sha(tmp / "prints" / "tiny" / "tiny.stl") == before
+
+
+def test_thickness_change_reruns_thicken_and_later_only(built):
+    tmp, recipe, first = built
+    explained = run(recipe, tmp, overrides=["thicken.thickness_mm=2"], explain=True)
+    would = {p.name: p for p in explained.stages}
+    assert not would["surface"].run and not would["embed"].run
+    assert would["thicken"].run and "thickness_mm" in would["thicken"].reason
+    changed = run(recipe, tmp, overrides=["thicken.thickness_mm=2"])
+    assert changed.ran == ["thicken", "simplify", "support", "validate"]
+    report = json.loads((tmp / "prints" / "tiny" / "report.json").read_text())
+    assert report["print"]["thickness_mm"] == 2
+    # and back: everything is cached again
+    back = run(recipe, tmp)
+    assert back.ran == []
+    assert back.published  # the folder is rewritten to the 1.6 mm print
+
+
+def test_explain_reports_reasons_without_running(tmp_path, tiny_recipe):
+    res = run(tiny_recipe, tmp_path, explain=True)
+    assert [p.name for p in res.stages] == ALL
+    assert all(p.run for p in res.stages)
+    assert res.stages[0].reason.startswith("missing")
+    assert not (tmp_path / "prints").exists()
+
+
+def test_corrupt_cache_entry_is_rebuilt_and_said(built):
+    tmp, recipe, first = built
+    stl_before = sha(tmp / "prints" / "tiny" / "tiny.stl")
+    key = next(p.key for p in first.stages if p.name == "thicken")
+    art = tmp / "cache" / "thicken" / f"{key}.art"
+    data = art.read_bytes()
+    art.write_bytes(data[: len(data) // 2])
+    explained = run(recipe, tmp, explain=True)
+    assert "corrupt" in {p.name: p for p in explained.stages}["thicken"].reason
+    res = run(recipe, tmp, force=False)
+    assert "thicken" in res.ran
+    assert {p.name: p for p in res.stages}["thicken"].status == "rebuilt"
+    assert sha(tmp / "prints" / "tiny" / "tiny.stl") == stl_before
+
+
+def test_failing_stage_keeps_earlier_cache_and_the_last_print(built, monkeypatch):
+    tmp, recipe, first = built
+    stl = tmp / "prints" / "tiny" / "tiny.stl"
+    before = sha(stl)
+    import fabkit.stages.support as support
+    from fabkit.errors import StageFailed
+
+    def refuse(params, inputs, progress):
+        raise StageFailed("planted failure", hint="support.base")
+
+    monkeypatch.setattr(support, "run", refuse)
+    res = run(recipe, tmp, overrides=["support.base=none"])
+    assert res.exit_code == 1
+    assert "stage support failed: planted failure" in res.error
+    assert sha(stl) == before
+    assert {p.name: p.status for p in res.stages}["thicken"] == "cached"
+
+
+def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
+    cmd = [sys.executable, "-m", "fabkit", "build", str(tiny_recipe)]
+    first = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    assert first.returncode in (0, 1), first.stderr
+    assert "Traceback" not in first.stderr
+    assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
+    dry = subprocess.run(cmd + ["-n"], cwd=tmp_path, capture_output=True, text=True)
+    assert dry.returncode == 0
+    assert dry.stdout.count("up to date") == len(ALL)
+    forced = subprocess.run(cmd + ["--force", "--until", "surface", "-q"], cwd=tmp_path, capture_output=True, text=True)
+    assert forced.returncode == 0, forced.stderr
+
+
+def test_same_recipe_twice_from_clean_cache_gives_identical_stl(tmp_path, tiny_recipe):
+    a = run(tiny_recipe, tmp_path / "a")
+    b = run(tiny_recipe, tmp_path / "b")
+    assert a.outputs and b.outputs
+    assert sha(tmp_path / "a" / "prints" / "tiny" / "tiny.stl") == sha(tmp_path / "b" / "prints" / "tiny" / "tiny.stl")
+
+
+def test_parallel_builds(tmp_path, tiny_recipe):
+    from fabkit.runner import build_many
+
+    other = tmp_path / "other.yaml"
+    other.write_text(tiny_recipe.read_text().replace("name: tiny", "name: other"))
+    results = build_many([str(tiny_recipe), str(other)], 2, cache_dir=tmp_path / "cache", prints_dir=tmp_path / "prints")
+    assert [r.name for r in results] == ["tiny", "other"]
+    assert (tmp_path / "prints" / "other" / "other.stl").exists()
+    assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
