@@ -229,3 +229,41 @@ def test_sections_refuse_bad_combinations():
         usermesh.Section(path="a.ply", lengths="file", edge_length=0.1)
     with pytest.raises(StageFailed, match="surface.mesh"):
         usermesh.generate(usermesh.Section(path="a.obj", mesh="quad"))
+
+
+def test_sphere_lengths_from_the_file(tmp_path):
+    """The octant of the unit sphere given by its side lengths pi/2: area pi/2."""
+    xy = [[0.5, 0], [0, 0.5], [0, 0]]
+    path = write_ply(tmp_path / "oct.ply", xy, [[0, 1, 2]], [(0, 1, np.pi / 2), (1, 2, np.pi / 2), (2, 0, np.pi / 2)])
+    mesh = usermesh.generate(usermesh.Section(path=str(path), lengths="file", curvature=1))
+    np.testing.assert_allclose(mesh.info["mesh_area"], np.pi / 2, rtol=1e-12)
+    np.testing.assert_allclose(mesh.info["min_angle_deg"], 90.0, rtol=1e-12)
+    assert mesh.model == "sphere_stereographic"
+
+
+def test_any_small_obj_gives_a_mesh_or_one_clear_error(tmp_path):
+    """Random vertices (some NaN, some far out) and random faces (some out of range): never a traceback."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    coord = st.one_of(st.floats(-0.9, 0.9), st.just(float("nan")), st.floats(-5, 5))
+    counter = iter(range(10**6))
+
+    @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(
+        xy=st.lists(st.tuples(coord, coord), min_size=0, max_size=7),
+        faces=st.lists(st.tuples(st.integers(0, 7), st.integers(0, 7), st.integers(0, 7)), min_size=0, max_size=8),
+    )
+    def check(xy, faces):
+        path = tmp_path / f"f{next(counter)}.obj"
+        text = "".join(f"v {x!r} {y!r} 0\n" for x, y in xy) + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces)
+        path.write_text(text)
+        try:
+            mesh = usermesh.generate(usermesh.Section(path=str(path)))
+        except (StageFailed, RecipeError) as exc:
+            assert "\n" not in exc.message and exc.message.startswith(path.name)
+            return
+        assert mesh.info["euler_characteristic"] <= 2 and len(mesh.faces) >= 1
+        np.testing.assert_allclose(mesh.rest, springs_from_uv(mesh), rtol=1e-12)
+
+    check()
