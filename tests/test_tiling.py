@@ -338,3 +338,44 @@ def test_an_empty_region_is_a_recipe_error():
 
     with pytest.raises(RecipeError, match="surface.radius: no tile centre lies within radius 0.25"):
         tiling.generate(tiling.Section(pattern="2,3,7", radius=0.25))
+
+
+@pytest.mark.parametrize(
+    "pattern,K,centre,counts",
+    [
+        ("soccer", -1, "ngon", {"heptagon": 1}),
+        ("soccer", -1, "hexagon", {"hexagon": 1}),
+        ("soccer", -1, "vertex", {"hexagon": 2, "heptagon": 1}),
+        ("soccer", 1, "vertex", {"hexagon": 2, "pentagon": 1}),
+        ("soccer", 0, "edge", {"hexagon": 2}),
+        ("2,3,7", -1, "vertex_r", {"triangle_even": 7, "triangle_odd": 7}),
+        ("2,3,7", -1, "vertex_q", {"triangle_even": 3, "triangle_odd": 3}),
+        ("2,3,7", -1, "vertex_p", {"triangle_even": 2, "triangle_odd": 2}),
+        ("2,3,7", -1, "triangle", {"triangle_even": 1}),
+    ],
+)
+def test_centre_chooses_the_tiles_at_the_origin(pattern, K, centre, counts):
+    sec = tiling.Section(pattern=pattern, curvature=K, centre=centre, depth=1, edge_length=0.1)
+    mesh = tiling.generate(sec)
+    got = {k: v for k, v in mesh.info["tile_counts"].items() if v}
+    assert got == counts
+    z = z_of(mesh)
+    corners = np.abs(z[mesh.info["tile_corners"]])
+    if centre.startswith("vertex"):
+        assert corners.min() < 1e-12  # a tile corner at the origin
+    else:
+        assert corners.min() > 0.05
+    if centre == "edge":
+        # the origin is the midpoint of the edge the two hexagons share
+        ends = np.array([[q[0], q[-1]] for q in mesh.info["tile_edge_paths"]])
+        d = hb.distance(mesh.model, z[ends[:, 0]], z[ends[:, 1]] * 0, K)
+        d2 = hb.distance(mesh.model, z[ends[:, 1]], 0 * z[ends[:, 1]], K)
+        both = np.isclose(d, d2, rtol=1e-9) & np.isclose(d, mesh.info["tile_edge_length"] / 2, rtol=1e-9)
+        assert both.sum() == 1
+
+
+def test_centre_must_belong_to_the_pattern():
+    with pytest.raises(pydantic.ValidationError, match="expected one of vertex_r"):
+        tiling.Section(pattern="2,3,7", centre="hexagon")
+    with pytest.raises(pydantic.ValidationError, match="expected one of ngon"):
+        tiling.Section(centre="vertex_p")

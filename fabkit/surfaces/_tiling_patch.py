@@ -164,7 +164,24 @@ def _fix_pinches(selected: np.ndarray, inc, edges: np.ndarray, edge_tiles: np.nd
     return out
 
 
-def build_patch(pattern: Pattern, radius: float | None = None, depth: int | None = None) -> Patch:
+def _move(space, tiles: _Tiles, M: np.ndarray) -> _Tiles:
+    """The tiles moved by the isometry ``M``."""
+    corners = [_normalise(space, c @ M.T) for c in tiles.corners]
+    return _Tiles(M @ tiles.matrices, tiles.tile_type, _normalise(space, tiles.centres @ M.T), corners)
+
+
+def _containing(space, tiles: _Tiles, diam: float) -> np.ndarray:
+    """Tiles whose closed polygon contains the origin."""
+    near = np.flatnonzero(space.distance(space.origin, tiles.centres) <= diam)
+    out = np.zeros(len(tiles.centres), bool)
+    for i in near:
+        c = tiles.corners[i]
+        lines = [space.line(c[k], c[(k + 1) % len(c)]) for k in range(len(c))]
+        out[i] = all(float(l @ space.origin) >= -1e-9 for l in lines)
+    return out
+
+
+def build_patch(pattern: Pattern, radius: float | None = None, depth: int | None = None, centre: str | None = None) -> Patch:
     """The patch of ``pattern`` of tile centres within ``radius``, or ``depth`` layers, or (both None) all.
 
     Parameters
@@ -176,6 +193,9 @@ def build_patch(pattern: Pattern, radius: float | None = None, depth: int | None
         Layer 1: the tiles that contain the origin; layer k + 1: the tiles that
         share a corner with layers 1..k.
     Both None: the whole sphere (curvature +1 only).
+    centre : str or None
+        A key of ``pattern.centres``: the point the patch is centred on,
+        moved to the origin (None: the first).
 
     Returns
     -------
@@ -186,17 +206,18 @@ def build_patch(pattern: Pattern, radius: float | None = None, depth: int | None
         raise ValueError("the whole tiling is infinite: give radius or depth")
     diam = max(2.0 * float(np.max(space.distance(t.centre, t.corners))) for t in pattern.types)
     reach = radius if radius is not None else (depth * diam if depth is not None else np.pi)
+    c = pattern.centres[centre if centre is not None else next(iter(pattern.centres))]
+    offset = float(space.distance(space.origin, c))
     while True:
         limit = reach + 3.0 * diam
-        tiles = _all_tiles(pattern, limit if space.K != 1 else 4.0)
+        tiles = _move(space, _all_tiles(pattern, limit + offset if space.K != 1 else 4.0), space.to_origin(c))
         corner_ids, corner_points, edges, edge_tiles = _topology(tiles)
         inc = _incidence(corner_ids, len(corner_points))
         dist = space.distance(space.origin, tiles.centres)
         if radius is not None:
             selected = dist <= radius + 1e-9
         elif depth is not None:
-            at_origin = space.distance(space.origin, corner_points) < 1e-9
-            selected = (dist < 1e-9) | (np.asarray(inc[:, at_origin].sum(axis=1)).ravel() > 0)
+            selected = _containing(space, tiles, diam)
             for _ in range(depth - 1):
                 touched = np.asarray(inc[selected].sum(axis=0)).ravel() > 0
                 selected = np.asarray(inc[:, touched].sum(axis=1)).ravel() > 0

@@ -70,6 +70,8 @@ class Pattern:
     edge_length : float or None
         The common length of all tile edges when there is one.
     description : str
+    centres : dict of name -> (3,) float64
+        Points a patch may be centred on (the first is the default).
     """
 
     space: Space
@@ -78,6 +80,12 @@ class Pattern:
     per_triangle: list[tuple[int, np.ndarray]]
     edge_length: float | None
     description: str
+    centres: dict
+
+
+#: the centres a patch of each pattern family may have, the default first
+SOCCER_CENTRES = ("ngon", "hexagon", "vertex", "edge")
+TRIANGLE_CENTRES = ("vertex_r", "vertex_q", "vertex_p", "triangle")
 
 
 def _polygon_name(n: int) -> str:
@@ -152,6 +160,7 @@ def triangle_pattern(space: Space, p: int, q: int, r: int, flat_scale: float | N
         [(0, np.eye(3))],  # the odd class is told apart by the sign of det g
         sides[0] if len(set(np.round(sides, 12))) == 1 else None,
         f"({p},{q},{r}) triangle tiling",
+        dict(zip(TRIANGLE_CENTRES, (tri[2], tri[1], tri[0], centre))),
     )
 
 
@@ -177,7 +186,8 @@ def soccer_pattern(space: Space, flat_edge: float | None = None) -> Pattern:
     ngon_name = _polygon_name(n) if n != 6 else "hexagon_6fold"
     types = [TileType("hexagon", hexa, Q.copy(), hex_area), TileType(ngon_name, ngon, R.copy(), ngon_area)]
     name = {-1: "truncated order-7 triangular tiling (hexagons and heptagons)", 0: "hexagonal tiling", 1: "truncated icosahedron"}[K]
-    return Pattern(space, tri, types, [(0, np.eye(3)), (1, np.eye(3))], edge, name)
+    centres = dict(zip(SOCCER_CENTRES, (R.copy(), Q.copy(), W, P.copy())))  # P: midpoint of a hexagon-hexagon edge
+    return Pattern(space, tri, types, [(0, np.eye(3)), (1, np.eye(3))], edge, name, centres)
 
 
 def parse_triangle(pattern: str) -> tuple[int, int, int] | None:

@@ -14,8 +14,8 @@ Patterns (``pattern``):
   ``"2,3,6"`` (0) or ``"2,3,5"`` (+1). Faces are labelled ``triangle_even`` /
   ``triangle_odd``, the two classes of the tiling's chessboard colouring.
 
-The patch is centred on the n-gon (soccer) or on the pi/r vertex (triangles)
-at the model's origin; ``radius`` keeps the tiles whose centre lies within
+The patch is centred (``centre``) on the n-gon (soccer) or on the pi/r
+vertex (triangles) at the model's origin, or on another point of the tiling; ``radius`` keeps the tiles whose centre lies within
 that distance, ``depth`` that many layers (layer 1: the tiles containing the
 centre; each further layer: the tiles sharing a corner with the previous
 ones). On the sphere, with neither key, the patch is the whole sphere, a
@@ -86,6 +86,12 @@ class Section(CommonSection):
         description=f"keep this many layers of tiles about the centre (1: the tiles at the centre); "
         f"with neither radius nor depth: {DEFAULT_DEPTH} layers, or the whole sphere for curvature +1",
     )
+    centre: str | None = Field(
+        default=None,
+        description="the point the patch is centred on, at the model's origin: for soccer 'ngon' (the heptagon / "
+        "pentagon / 6-fold hexagon; default), 'hexagon', 'vertex' or 'edge' (midpoint of a hexagon-hexagon edge); "
+        "for p,q,r 'vertex_r' (the pi/r corner; default), 'vertex_q', 'vertex_p' or 'triangle' (a triangle's centre)",
+    )
     tile_edge: float | None = Field(
         default=None,
         gt=0,
@@ -119,13 +125,19 @@ class Section(CommonSection):
         if pqr is not None and curvature_of(*pqr) != self.curvature:
             k = curvature_of(*pqr)
             raise ValueError(f"the ({self.pattern}) triangle tiling has curvature {k}, not {self.curvature}; set curvature: {k}")
+        if self.centre is not None:
+            from fabkit.surfaces._tiling_patterns import SOCCER_CENTRES, TRIANGLE_CENTRES
+
+            allowed = TRIANGLE_CENTRES if pqr is not None else SOCCER_CENTRES
+            if self.centre not in allowed:
+                raise ValueError(f"centre {self.centre!r} is not a point of the {self.pattern} tiling; expected one of {', '.join(allowed)}")
         if self.tile_edge is not None and self.curvature != 0:
             raise ValueError("tile_edge sets the size of a flat tiling only (curvature 0); curved tilings have their own")
         return self
 
 
 @lru_cache(maxsize=16)
-def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float | None, depth: int | None):
+def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float | None, depth: int | None, centre: str | None):
     from fabkit.surfaces._tiling_patch import build_patch
     from fabkit.surfaces._tiling_patterns import build_pattern
 
@@ -134,7 +146,7 @@ def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float 
         depth = DEFAULT_DEPTH
     if curvature == 1 and radius is not None and radius >= np.pi:
         radius = None
-    return build_patch(pat, radius=radius, depth=depth)
+    return build_patch(pat, radius=radius, depth=depth, centre=centre)
 
 
 def patch(section: Section):
@@ -148,7 +160,7 @@ def patch(section: Section):
     from fabkit.errors import RecipeError
 
     try:
-        return _patch(section.pattern, int(section.curvature), section.tile_edge, section.radius, section.depth)
+        return _patch(section.pattern, int(section.curvature), section.tile_edge, section.radius, section.depth, section.centre)
     except ValueError as exc:
         key = "surface.radius" if section.radius is not None else "surface.depth"
         raise RecipeError("recipe", key, str(exc)) from None
