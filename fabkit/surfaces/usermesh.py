@@ -36,6 +36,7 @@ from pydantic import Field, model_validator
 
 from fabkit.errors import RecipeError, StageFailed
 from fabkit.surfaces._common import MODEL_OF_CURVATURE, CommonSection
+from fabkit.surfaces._usermesh_checks import check_domain, check_faces, check_oriented, check_topology, fail
 
 KIND = "mesh"
 SUFFIXES = (".obj", ".ply", ".off")
@@ -115,10 +116,6 @@ class _Input:
     unused: int
 
 
-def _fail(path: Path, message: str) -> StageFailed:
-    return StageFailed(f"{path.name}: {message}", hint="surface.path: fix the mesh file")
-
-
 def _load(section: Section, base_dir=None) -> _Input:
     import trimesh
 
@@ -130,13 +127,13 @@ def _load(section: Section, base_dir=None) -> _Input:
     faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
     if len(faces) == 0:
-        raise _fail(path, "the file holds no triangles")
+        raise fail(path, "the file holds no triangles")
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise _fail(path, f"a face refers to vertex {int(faces.max())}, but there are {len(vertices)} vertices")
+        raise fail(path, f"a face refers to vertex {int(faces.max())}, but there are {len(vertices)} vertices")
     bad = ~np.isfinite(vertices).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise _fail(path, f"{int(bad.sum())} vertices have NaN or infinite coordinates (first: vertex {i}, {vertices[i].tolist()})")
+        raise fail(path, f"{int(bad.sum())} vertices have NaN or infinite coordinates (first: vertex {i}, {vertices[i].tolist()})")
     edge_lengths = None
     if section.lengths == "file":
         edge_lengths = _file_lengths(path, loaded, section.length_property)
@@ -153,96 +150,33 @@ def _load(section: Section, base_dir=None) -> _Input:
                 tuple(sorted((int(remap[a]), int(remap[b])))): v for (a, b), v in edge_lengths.items() if remap[a] >= 0 and remap[b] >= 0
             }
     z = vertices[:, 0] + 1j * vertices[:, 1]
-    _check_topology(path, faces)
-    _check_domain(path, z, model_of(section))
+    check_topology(path, faces)
+    check_domain(path, z, model_of(section))
     return _Input(path, z, faces, edge_lengths, int(unused))
 
 
 def _file_lengths(path: Path, loaded, prop: str) -> dict:
     raw = (getattr(loaded, "metadata", {}) or {}).get("_ply_raw")
     if path.suffix.lower() != ".ply" or not raw or "edge" not in raw:
-        raise _fail(path, "lengths: file needs a PLY file with an 'edge' element (vertex1, vertex2, length)")
+        raise fail(path, "lengths: file needs a PLY file with an 'edge' element (vertex1, vertex2, length)")
     data = raw["edge"]["data"]
     missing = [k for k in ("vertex1", "vertex2", prop) if k not in data]
     if missing:
-        raise _fail(path, f"the PLY edge element lacks the properties {missing} (it has {sorted(data)})")
+        raise fail(path, f"the PLY edge element lacks the properties {missing} (it has {sorted(data)})")
     a = np.asarray(data["vertex1"]).ravel().astype(np.int64)
     b = np.asarray(data["vertex2"]).ravel().astype(np.int64)
     ell = np.asarray(data[prop]).ravel().astype(np.float64)
     bad = ~np.isfinite(ell) | (ell <= 0)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise _fail(path, f"{int(bad.sum())} edge lengths are not positive finite numbers (first: edge {a[i]}-{b[i]}: {ell[i]})")
+        raise fail(path, f"{int(bad.sum())} edge lengths are not positive finite numbers (first: edge {a[i]}-{b[i]}: {ell[i]})")
     out = {}
     for i, j, v in zip(a.tolist(), b.tolist(), ell.tolist()):
         key = (min(i, j), max(i, j))
         if key in out and out[key] != v:
-            raise _fail(path, f"edge {key[0]}-{key[1]} is listed twice with lengths {out[key]} and {v}")
+            raise fail(path, f"edge {key[0]}-{key[1]} is listed twice with lengths {out[key]} and {v}")
         out[key] = v
     return out
-
-
-def _check_topology(path: Path, faces: np.ndarray) -> None:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    rep = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
-    if rep.any():
-        i = int(np.flatnonzero(rep)[0])
-        raise _fail(path, f"{int(rep.sum())} faces repeat a vertex (first: face {i}, {faces[i].tolist()})")
-    key = np.sort(faces, axis=1)
-    _, first, inv, counts = np.unique(key, axis=0, return_index=True, return_inverse=True, return_counts=True)
-    if (counts > 1).any():
-        inv = inv.ravel()
-        dup = int(np.flatnonzero(counts[inv] > 1)[1])
-        j = int(first[inv[dup]])
-        raise _fail(path, f"{int((counts - 1).sum())} duplicate faces (first: faces {j} and {dup}, vertices {sorted(faces[dup].tolist())})")
-    he = np.stack([faces, np.roll(faces, -1, axis=1)], -1).reshape(-1, 2)
-    ekey = np.sort(he, axis=1)
-    edges, einv, ecount = np.unique(ekey, axis=0, return_inverse=True, return_counts=True)
-    einv = einv.ravel()
-    if (ecount > 2).any():
-        k = int(np.flatnonzero(ecount > 2)[0])
-        raise _fail(
-            path, f"{int((ecount > 2).sum())} non-manifold edges, shared by more than two faces (first: edge {edges[k].tolist()}, {int(ecount[k])} faces)"
-        )
-    # vertices where two fans of faces meet only at the vertex
-    m = len(faces)
-    corner = np.arange(3 * m).reshape(m, 3)  # corner (f, k) of vertex faces[f, k]
-    he_corner_a = corner.reshape(-1)  # halfedge 3f+k starts at corner (f, k)
-    he_corner_b = np.roll(corner, -1, axis=1).reshape(-1)
-    order = np.argsort(einv, kind="stable")
-    inner = np.flatnonzero(ecount == 2)
-    starts = np.searchsorted(einv[order], inner)
-    h1, h2 = order[starts], order[starts + 1]
-    # the two halfedges of an interior edge: join the corners of the same vertex
-    same = he[h1, 0] == he[h2, 0]
-    pa = np.where(same, he_corner_a[h2], he_corner_b[h2])
-    pb = np.where(same, he_corner_b[h2], he_corner_a[h2])
-    rows = np.concatenate([he_corner_a[h1], he_corner_b[h1]])
-    cols = np.concatenate([pa, pb])
-    g = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
-    _, comp = connected_components(g, directed=False)
-    vert = faces.reshape(-1)
-    fans = np.unique(np.stack([vert, comp], -1), axis=0)
-    per_vertex = np.bincount(fans[:, 0])
-    if (per_vertex > 1).any():
-        v = int(np.flatnonzero(per_vertex > 1)[0])
-        raise _fail(path, f"{int((per_vertex > 1).sum())} non-manifold vertices, where separate sheets of faces touch (first: vertex {v})")
-
-
-def _check_domain(path: Path, z: np.ndarray, model: str) -> None:
-    if model == "poincare_disk":
-        bad = np.abs(z) >= 1.0
-        what = "outside the Poincaré disk (|x + iy| >= 1)"
-    elif model == "upper_half_plane":
-        bad = z.imag <= 0.0
-        what = "outside the upper half-plane (y <= 0)"
-    else:
-        return
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise _fail(path, f"{int(bad.sum())} vertices lie {what} (first: vertex {i} at ({z[i].real:g}, {z[i].imag:g}))")
 
 
 def _to_ambient(model: str, z: np.ndarray) -> tuple[object, np.ndarray]:
@@ -336,7 +270,7 @@ def _face_sides(inp: _Input) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         out.append(vals)
     if missing:
         missing = sorted(set(missing))
-        raise _fail(inp.path, f"{len(missing)} mesh edges have no length in the PLY edge element (first: edge {missing[0][0]}-{missing[0][1]})")
+        raise fail(inp.path, f"{len(missing)} mesh edges have no length in the PLY edge element (first: edge {missing[0][0]}-{missing[0][1]})")
     return out[0], out[1], out[2]
 
 
@@ -385,7 +319,7 @@ def generate(section: Section, base_dir=None):
     model = model_of(section)
     K = int(section.curvature)
     z, faces = inp.z, inp.faces
-    _check_faces(inp.path, model, K, z, faces)
+    check_faces(inp.path, model, K, z, faces)
     digest = hashlib.sha256(inp.path.read_bytes()).hexdigest()
     extra = {"kind": KIND, "source": inp.path.name, "source_sha256": digest, "unused_vertices": inp.unused, "lengths": section.lengths}
     if section.lengths == "file":
@@ -405,7 +339,7 @@ def generate(section: Section, base_dir=None):
     boundary = _boundary_length(model, K, inp.z, inp.faces)
     target = section.edge_length if section.edge_length is not None else _median_edge(model, K, z, faces)
     mesh = finish(z, faces, model=model, curvature=K, edge_length=target, area=area, boundary_length=boundary, extra_info={**extra, "split_levels": levels})
-    _check_oriented(inp.path, mesh.faces)
+    check_oriented(inp.path, mesh.faces)
     return mesh
 
 
@@ -432,33 +366,6 @@ def _boundary_length(model: str, K: int, z: np.ndarray, faces: np.ndarray) -> fl
     return float(distance(model, z[b[:, 0]], z[b[:, 1]], K).sum())
 
 
-def _check_faces(path: Path, model: str, K: int, z: np.ndarray, faces: np.ndarray) -> None:
-    from fabkit.hyperbolic import distance
-    from fabkit.surfaces._common import unique_edges
-
-    e, _, _ = unique_edges(faces)
-    d = distance(model, z[e[:, 0]], z[e[:, 1]], K)
-    if (d <= 0).any():
-        k = int(np.flatnonzero(d <= 0)[0])
-        raise _fail(path, f"{int((d <= 0).sum())} edges join vertices at the same x, y (first: edge {e[k].tolist()})")
-    a, b, c = z[faces[:, 0]], z[faces[:, 1]], z[faces[:, 2]]
-    s = ((b - a) * np.conj(c - a)).imag
-    tiny = np.abs(s) <= 1e-14 * np.maximum(np.abs(b - a), np.abs(c - a)) ** 2
-    if tiny.any():
-        i = int(np.flatnonzero(tiny)[0])
-        raise _fail(path, f"{int(tiny.sum())} faces have zero area in the x, y plane (first: face {i}, {faces[i].tolist()})")
-
-
-def _check_oriented(path: Path, faces: np.ndarray) -> None:
-    he = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    if len(np.unique(he, axis=0)) != len(he):
-        raise _fail(
-            path,
-            "the faces overlap in the x, y plane (the mesh folds over itself, or is not orientable): "
-            "the coordinates must be a flat picture of the surface in the model",
-        )
-
-
 def _with_file_lengths(section: Section, inp: _Input, extra: dict):
     from fabkit.mesh import BEND, EDGE, IntrinsicMesh
     from fabkit.surfaces._common import unique_edges
@@ -470,7 +377,7 @@ def _with_file_lengths(section: Section, inp: _Input, extra: dict):
     a, b, c = z[faces[:, 0]], z[faces[:, 1]], z[faces[:, 2]]
     flip = ((b - a) * np.conj(c - a)).imag > 0
     faces[flip] = faces[flip][:, [0, 2, 1]]
-    _check_oriented(inp.path, faces)
+    check_oriented(inp.path, faces)
     inp = _Input(inp.path, z, faces, inp.edge_lengths, inp.unused)
     la, lb, lc = _face_sides(inp)
     # the triangle inequality (and, on the unit sphere, perimeter below 2 pi)
@@ -478,7 +385,7 @@ def _with_file_lengths(section: Section, inp: _Input, extra: dict):
     bad = (2 * s.max(axis=1) >= s.sum(axis=1)) | ((K > 0) & (s.sum(axis=1) >= 2 * np.pi))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise _fail(inp.path, f"{int(bad.sum())} faces have side lengths that make no triangle (first: face {i}, sides {s[i].round(6).tolist()})")
+        raise fail(inp.path, f"{int(bad.sum())} faces have side lengths that make no triangle (first: face {i}, sides {s[i].round(6).tolist()})")
     edges, _, edge_of_he = unique_edges(faces)
     counts = np.bincount(edge_of_he, minlength=len(edges))
     le = np.array([inp.edge_lengths[(int(i), int(j))] for i, j in edges])
