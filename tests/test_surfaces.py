@@ -19,11 +19,21 @@ FAST = [
     (annulus, dict(inner_radius=0.5, outer_radius=2.0, edge_length=0.12), 0, 2),
     (annulus, dict(inner_radius=0.5, outer_radius=2.0, edge_length=0.12, curvature=1), 0, 2),
     (strip, dict(length=4.0, width=1.0, edge_length=0.1), 1, 1),
+    (strip, dict(length=4.0, width=1.0, edge_length=0.1, curvature=0), 1, 1),
+    (strip, dict(length=3.0, width=0.8, edge_length=0.05, curvature=1), 1, 1),
     (pseudosphere, dict(y_min=0.7, y_max=3.0, edge_length=0.08), 0, 2),
     (cylinder, dict(core_length=3.0, width=1.0, edge_length=0.1), 0, 2),
+    (cylinder, dict(core_length=3.0, width=1.0, edge_length=0.1, curvature=0), 0, 2),
     (geodesics, dict(count=3, spacing=0.8, ribbon_width=0.3, length=2.0, base_width=0.3, edge_length=0.05), 1, 1),
+    (geodesics, dict(count=3, spacing=0.8, ribbon_width=0.3, length=1.4, base_width=0.3, edge_length=0.05, curvature=0), 1, 1),
+    (geodesics, dict(count=3, spacing=0.8, ribbon_width=0.3, length=1.4, base_width=0.3, edge_length=0.05, curvature=1), 1, 1),
 ]
 IDS = [f"{m.KIND}-{i}" for i, (m, *_rest) in enumerate(FAST)]
+
+
+def case_id(kind, n=0):
+    """The id of the n-th FAST case of a kind."""
+    return [i for i in IDS if i.startswith(kind + "-")][n]
 
 
 @pytest.fixture(scope="module")
@@ -156,28 +166,28 @@ def test_faces_counter_clockwise(meshes, case):
 
 def test_boundary_on_the_curves(meshes):
     # disk: boundary at distance radius from the centre, in each geometry
-    for case in ("disk-0", "disk-2", "disk-3"):
+    for case in (case_id("disk", 0), case_id("disk", 2), case_id("disk", 3)):
         _, sec, mesh, _, _ = meshes[case]
         bv = np.unique(boundary_edges(mesh.faces)[0])
         z = mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1]
         np.testing.assert_allclose(hb.distance(mesh.model, 0j, z, mesh.curvature), sec.radius, rtol=1e-12)
     # annulus: two circles
-    _, sec, mesh, _, _ = meshes["annulus-4"]
+    _, sec, mesh, _, _ = meshes[case_id("annulus")]
     bv = np.unique(boundary_edges(mesh.faces)[0])
     d = hb.poincare_distance(0j, mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1])
     assert np.all(np.isclose(d, sec.inner_radius, rtol=1e-12) | np.isclose(d, sec.outer_radius, rtol=1e-12))
     # pseudosphere: the two horocycles
-    _, sec, mesh, _, _ = meshes["pseudosphere-7"]
+    _, sec, mesh, _, _ = meshes[case_id("pseudosphere")]
     bv = np.unique(boundary_edges(mesh.faces)[0])
     y = mesh.uv[bv, 1]
     assert np.all(np.isclose(y, sec.y_min, rtol=1e-14) | np.isclose(y, sec.y_max, rtol=1e-14))
     # cylinder: the hypercycles at distance width from the imaginary axis
-    _, sec, mesh, _, _ = meshes["cylinder-8"]
+    _, sec, mesh, _, _ = meshes[case_id("cylinder")]
     bv = np.unique(boundary_edges(mesh.faces)[0])
     _, r = hb.halfplane_to_fermi(mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1])
     np.testing.assert_allclose(np.abs(r), sec.width, rtol=1e-10)
     # strip: hypercycles at distance width, or the end perpendiculars at s = +-length/2
-    _, sec, mesh, _, _ = meshes["strip-6"]
+    _, sec, mesh, _, _ = meshes[case_id("strip")]
     bv = np.unique(boundary_edges(mesh.faces)[0])
     assert mesh.model == "upper_half_plane"
     s, r = hb.halfplane_to_fermi(mesh.uv[bv, 0] + 1j * mesh.uv[bv, 1])
@@ -186,7 +196,7 @@ def test_boundary_on_the_curves(meshes):
 
 
 def test_rings_label_faces_by_disk(meshes):
-    _, sec, mesh, _, _ = meshes["disk-1"]
+    _, sec, mesh, _, _ = meshes[case_id("disk", 1)]
     assert mesh.label_names == ["r<=1", "1<r<=2", "2<r<=3"]
     z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
     r = hb.poincare_distance(0j, z)[mesh.faces]
@@ -200,7 +210,7 @@ def test_rings_label_faces_by_disk(meshes):
 
 
 def test_quotient_seams_are_glued(meshes):
-    for case in ("pseudosphere-7", "cylinder-8"):
+    for case in (case_id("pseudosphere"), case_id("cylinder"), case_id("cylinder", 1)):
         _, _, mesh, _, _ = meshes[case]
         assert mesh.period is not None
         # no vertex repeated across the seam: the nearest other vertex (in the quotient) is at least ~an edge away
@@ -236,24 +246,30 @@ def test_cylinder_period():
     np.testing.assert_allclose(hb.halfplane_distance(1j, 1j * mesh.period["value"]), 2.5)
 
 
-def test_geodesics_diverge():
-    sec = geodesics.Section(count=2, spacing=0.8, ribbon_width=0.2, length=3.0, base_width=0.2, edge_length=0.05)
+@pytest.mark.parametrize("k", [-1, 0, 1])
+def test_geodesics_diverge_stay_parallel_or_converge(k):
+    """Two perpendiculars to one geodesic, feet ``p`` apart, at distance ``t`` along both:
+    sinh(D/2) = cosh t sinh(p/2) (k = -1), D = p (k = 0), sin(D/2) = cos t sin(p/2) (k = +1)."""
+    from fabkit.surfaces.geodesics import _ribbon_point
+
+    p, t, w = 0.8, 1.4, 0.2
+    sec = geodesics.Section(count=2, spacing=p, ribbon_width=w, length=t, base_width=0.2, edge_length=0.05, curvature=k)
     mesh = geodesics.generate(sec)
     assert mesh.label_names == ["base", "geodesic 1", "geodesic 2"]
+    a, b = (_ribbon_point(f, np.array([t]), np.array([0.0]), k) for f in (-p / 2, p / 2))
+    D = float(hb.distance(mesh.model, a, b, k)[0])
+    expected = {-1: 2 * np.arcsinh(np.cosh(t) * np.sinh(p / 2)), 0: p, 1: 2 * np.arcsin(np.cos(t) * np.sin(p / 2))}[k]
+    np.testing.assert_allclose(D, expected, rtol=1e-12)
     z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
-    # far ends of the two ribbons: the feet are 0.8 apart; at distance 3 along the perpendiculars,
-    # the closed form for two perpendiculars to one geodesic: sinh(d/2) = cosh(t) sinh(spacing/2)
-    ends = []
-    for label in (1, 2):
+    for label, foot in ((1, -p / 2), (2, p / 2)):
         v = np.unique(mesh.faces[mesh.face_labels == label])
-        foot_dist = hb.poincare_distance(z[v], hb.fermi_to_poincare((label - 1.5) * 0.8, 0.0))
-        ends.append(v[np.argmax(foot_dist)])
-    zz = z[ends]
-    assert hb.poincare_distance(zz[0], zz[1]) > 2 * np.arcsinh(np.cosh(3.0) * np.sinh(0.3)) - 0.2
-    for label in (1, 2):
+        d = hb.distance(mesh.model, _ribbon_point(foot, np.array([0.0]), np.array([0.0]), k), z[v], k)
+        # the far corners: Pythagoras with legs t and w/2
+        far = {-1: np.arccosh(np.cosh(t) * np.cosh(w / 2)), 0: np.hypot(t, w / 2), 1: np.arccos(np.cos(t) * np.cos(w / 2))}[k]
+        np.testing.assert_allclose(d.max(), far, rtol=1e-10)
         f = mesh.faces[mesh.face_labels == label]
-        area = hb.triangle_area("poincare_disk", z[f[:, 0]], z[f[:, 1]], z[f[:, 2]]).sum()
-        np.testing.assert_allclose(area, hb.band_area(3.0, 0.1), rtol=0.01)
+        area = hb.triangle_area(mesh.model, z[f[:, 0]], z[f[:, 1]], z[f[:, 2]], k).sum()
+        np.testing.assert_allclose(area, hb.band_area(t, w / 2, k), rtol=0.01)
 
 
 def test_registry_and_estimate():
@@ -303,7 +319,9 @@ def test_generation_refuses_what_it_cannot_mesh():
     with pytest.raises(StageFailed, match="surface.mesh"):
         annulus.generate(annulus.Section(mesh="quad"))
     with pytest.raises(StageFailed, match="curvature"):
-        strip.generate(strip.Section(curvature=0))
+        pseudosphere.generate(pseudosphere.Section(curvature=0))
+    with pytest.raises(StageFailed, match="curvature"):
+        cylinder.generate(cylinder.Section(curvature=1))
 
 
 def test_flat_disk_and_spherical_cap_vertices():

@@ -44,8 +44,11 @@ from fabkit.hyperbolic.isometries import (
     recentre,
 )
 from fabkit.hyperbolic.curves import (
+    FERMI_MODEL,
     circle_points,
+    fermi_point,
     fermi_to_halfplane,
+    fermi_to_sphere,
     fermi_to_poincare,
     geodesic_arc,
     geodesic_point,
@@ -58,6 +61,7 @@ from fabkit.hyperbolic.areas import (
     band_area,
     circle_length,
     disk_area,
+    equidistant_factor,
     equilateral_triangle_area,
     horocyclic_band_area,
     stereographic_to_sphere,

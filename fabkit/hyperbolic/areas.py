@@ -17,6 +17,7 @@ __all__ = [
     "circle_length",
     "equilateral_triangle_area",
     "band_area",
+    "equidistant_factor",
     "horocyclic_band_area",
     "triangle_area",
     "stereographic_to_sphere",
@@ -69,10 +70,21 @@ def equilateral_triangle_area(edge, curvature: float = -1.0) -> np.ndarray:
     return 3.0 * np.arccos(c / (1.0 + c)) - np.pi
 
 
-def band_area(length, half_width) -> np.ndarray:
+def band_area(length, half_width, curvature: float = -1.0) -> np.ndarray:
     """Area of the points within ``half_width`` of a geodesic segment of ``length``, cut off by
-    the perpendiculars at its ends: ``2 L sinh w``."""
-    return 2.0 * np.asarray(length, dtype=np.float64) * np.sinh(np.asarray(half_width, dtype=np.float64))
+    the perpendiculars at its ends: ``2 L sinh w``, ``2 L w``, ``2 L sin w``."""
+    L = np.asarray(length, dtype=np.float64)
+    w = np.asarray(half_width, dtype=np.float64)
+    k = _check_curvature(curvature)
+    return 2.0 * L * (np.sinh(w) if k < 0 else (w if k == 0 else np.sin(w)))
+
+
+def equidistant_factor(r, curvature: float = -1.0) -> np.ndarray:
+    """Length of the curve at distance ``r`` from a geodesic, per unit length of the geodesic:
+    ``cosh r``, ``1``, ``cos r`` (the Fermi metric is ``dr^2 + factor^2 ds^2``)."""
+    r = np.asarray(r, dtype=np.float64)
+    k = _check_curvature(curvature)
+    return np.cosh(r) if k < 0 else (np.ones_like(r) if k == 0 else np.cos(r))
 
 
 def horocyclic_band_area(width_x, y_min, y_max) -> np.ndarray:

@@ -21,6 +21,9 @@ from fabkit.hyperbolic.models import as_complex, halfplane_to_poincare
 
 __all__ = [
     "fermi_to_halfplane",
+    "fermi_to_sphere",
+    "fermi_point",
+    "FERMI_MODEL",
     "fermi_to_poincare",
     "halfplane_to_fermi",
     "geodesic_point",
@@ -48,6 +51,41 @@ def fermi_to_halfplane(s, r) -> np.ndarray:
     s = np.asarray(s, dtype=np.float64)
     r = np.asarray(r, dtype=np.float64)
     return np.exp(s) * (np.tanh(r) + 1j / np.cosh(r))
+
+
+def fermi_to_sphere(s, r) -> np.ndarray:
+    """Stereographic point with Fermi coordinates ``(s, r)`` about a great circle of the unit sphere.
+
+    The great circle runs through the pole ``(0, 0, 1)`` (stereographic 0) in
+    the xz-plane, ``s = 0`` at the pole, ``s > 0`` towards ``+x``; ``r > 0``
+    towards ``+y``. The sphere point is ``cos r (sin s, 0, cos s) + sin r (0, 1, 0)``.
+
+    Returns
+    -------
+    z : complex128 array, ``(X + i Y) / (1 + Z)``
+    """
+    s = np.asarray(s, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    X, Y, Z = np.cos(r) * np.sin(s), np.sin(r), np.cos(r) * np.cos(s)
+    return (X + 1j * Y) / (1.0 + Z)
+
+
+def fermi_point(s, r, curvature: float = -1.0) -> np.ndarray:
+    """Point with Fermi coordinates ``(s, r)`` about the reference geodesic of each curvature's model.
+
+    -1: the imaginary axis of the half-plane (:func:`fermi_to_halfplane`); 0: the
+    real axis of the plane (``s + i r``); +1: :func:`fermi_to_sphere`.
+    """
+    k = float(curvature)
+    if k < 0:
+        return fermi_to_halfplane(s, r)
+    if k == 0:
+        return np.asarray(s, dtype=np.float64) + 1j * np.asarray(r, dtype=np.float64)
+    return fermi_to_sphere(s, r)
+
+
+#: The model :func:`fermi_point` gives points in, per curvature.
+FERMI_MODEL = {-1: "upper_half_plane", 0: "euclidean_plane", 1: "sphere_stereographic"}
 
 
 def halfplane_to_fermi(z) -> tuple[np.ndarray, np.ndarray]:
