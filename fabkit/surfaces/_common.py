@@ -18,9 +18,6 @@ from pydantic import Field
 from fabkit.mesh import BEND, EDGE, SHEAR, IntrinsicMesh
 from fabkit.stages._section import SectionModel
 
-#: Faces the default region of each kind is sized for.
-DEFAULT_FACES = 50_000
-
 #: The model of the plane each curvature is meshed in (disk-like kinds).
 MODEL_OF_CURVATURE: dict[int, str] = {-1: "poincare_disk", 0: "euclidean_plane", 1: "sphere_stereographic"}
 
@@ -59,6 +56,7 @@ def require_triangle(section, kind: str) -> None:
 
 
 def require_curvature(section, kind: str, allowed: tuple[int, ...]) -> None:
+    """Refuse curvatures the kind has no meaning or no generator in (horocycles need -1)."""
     if section.curvature not in allowed:
         from fabkit.errors import StageFailed
 
@@ -221,7 +219,7 @@ def finish(
     edges, _, edge_of_he = unique_edges(faces)
     bends, counts = bend_pairs(faces, edges, edge_of_he)
     if counts.max(initial=0) > 2:
-        raise AssertionError(f"non-manifold mesh: an edge is shared by {counts.max()} faces")
+        raise ValueError(f"non-manifold mesh: an edge is shared by {counts.max()} faces")
     springs = np.concatenate([edges, bends])
     kinds = np.concatenate([np.full(len(edges), EDGE, np.int8), np.full(len(bends), BEND, np.int8)])
     rest = quotient_distance(model, z[springs[:, 0]], z[springs[:, 1]], period, curvature)
@@ -303,7 +301,7 @@ def finish_quads(
     sides = np.stack([quads, np.roll(quads, -1, axis=1)], -1).reshape(-1, 2)
     edges, inv, counts = np.unique(np.sort(sides, axis=1), axis=0, return_inverse=True, return_counts=True)
     if counts.max(initial=0) > 2:
-        raise AssertionError(f"non-manifold quad mesh: a side is shared by {counts.max()} quads")
+        raise ValueError(f"non-manifold quad mesh: a side is shared by {counts.max()} quads")
     diagonals = np.concatenate([quads[:, [0, 2]], quads[:, [1, 3]]])
     springs = np.concatenate([edges, diagonals, bends])
     kinds = np.concatenate(
