@@ -66,3 +66,19 @@ def test_defaults_against_closed_forms(mod):
     s = mesh.springs
     d = hb.quotient_distance(mesh.model, z[s[:, 0]], z[s[:, 1]], mesh.period, mesh.curvature)
     np.testing.assert_allclose(d, mesh.rest, rtol=1e-9)
+
+
+def test_file_kind_params_carry_the_folder_and_digest(tmp_path):
+    """A user mesh in the recipe's folder: params name the folder and the file's digest; run reads it."""
+    import hashlib
+
+    from fabkit.surfaces import usermesh
+
+    (tmp_path / "tri.off").write_text("OFF\n4 2 0\n0 0 0\n0.3 0 0\n0.3 0.3 0\n0 0.3 0\n3 0 1 2\n3 0 2 3\n")
+    section = usermesh.Section(path="tri.off")
+    recipe = SimpleNamespace(surface=section, base_dir=tmp_path)
+    params = stage.params(recipe)
+    assert params["_base_dir"] == str(tmp_path)
+    assert params["_source_sha256"] == hashlib.sha256((tmp_path / "tri.off").read_bytes()).hexdigest()
+    mesh = IntrinsicMesh.from_artifact(stage.run(params, {}, NullProgress()))
+    assert len(mesh.faces) == 2 and mesh.model == "poincare_disk"

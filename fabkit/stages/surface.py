@@ -3,16 +3,22 @@
 The section is one of the surface kinds of :mod:`fabkit.surfaces`, chosen by
 its ``kind`` key; the artifact is the kind's
 :class:`~fabkit.mesh.IntrinsicMesh`.
+
+A kind that reads a file (``mesh``: its module provides ``file_digest``) gets
+two more parameters, which are not recipe keys: ``_base_dir``, the recipe's
+folder that relative paths are read from, and ``_source_sha256``, the file's
+digest, so that editing the file reruns the stage.
 """
 
 from __future__ import annotations
 
+import json
 from typing import Annotated, Union
 
 import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field, TypeAdapter
 
-from fabkit.surfaces import section_types
+from fabkit.surfaces import kind_module, section_types
 
 VERSION = 1
 
@@ -25,20 +31,28 @@ _ADAPTER = TypeAdapter(Section)
 
 
 def params(recipe) -> dict:
-    """The surface section as JSON (every key, defaults included)."""
-    return recipe.surface.model_dump(mode="json")
+    """The surface section as JSON (every key, defaults included), plus the file facts of file kinds."""
+    section = recipe.surface
+    out = section.model_dump(mode="json")
+    mod = kind_module(section.kind)
+    if hasattr(mod, "file_digest"):
+        base_dir = getattr(recipe, "base_dir", None)
+        out["_base_dir"] = str(base_dir) if base_dir is not None else None
+        out["_source_sha256"] = mod.file_digest(section, base_dir)
+    return out
 
 
 def run(params: dict, inputs: dict, progress):
     """Validate ``params`` back into the kind's Section and mesh it."""
-    from fabkit.surfaces import generate
-
-    import json
-
+    keys = {k: v for k, v in params.items() if not k.startswith("_")}
     # params are the JSON form of the section (params()); validating them as
     # JSON keeps strict mode happy with lists and ints-for-floats.
-    section = _ADAPTER.validate_json(json.dumps(params))
+    section = _ADAPTER.validate_json(json.dumps(keys))
     progress.update(f"meshing {section.kind}")
-    mesh = generate(section)
-    progress.update(f"meshed {section.kind}: {mesh.info.get('n_faces', len(mesh.faces))} faces")
+    mod = kind_module(section.kind)
+    if "_base_dir" in params:
+        mesh = mod.generate(section, params["_base_dir"])
+    else:
+        mesh = mod.generate(section)
+    progress.update(f"meshed {section.kind}: {len(mesh.faces)} faces")
     return mesh.to_artifact()
