@@ -82,3 +82,46 @@ def test_file_kind_params_carry_the_folder_and_digest(tmp_path):
     assert params["_source_sha256"] == hashlib.sha256((tmp_path / "tri.off").read_bytes()).hexdigest()
     mesh = IntrinsicMesh.from_artifact(stage.run(params, {}, NullProgress()))
     assert len(mesh.faces) == 2 and mesh.model == "poincare_disk"
+
+
+def _need_all_stages():
+    """The recipe schema is made of every stage's section."""
+    import importlib
+
+    from fabkit.stages import STAGE_NAMES
+
+    for name in STAGE_NAMES:
+        try:
+            importlib.import_module(f"fabkit.stages.{name}")
+        except ModuleNotFoundError:
+            pytest.skip(f"stage {name!r} is not in the package yet")
+
+
+@pytest.mark.parametrize(
+    "surface",
+    [
+        {"kind": "disk", "radius": 2, "rings": [1, 2], "edge_length": 0.2},
+        {"kind": "strip", "length": 3, "width": 0.5, "edge_length": 0.1, "curvature": 0},
+        {"kind": "pseudosphere", "y_min": 1, "y_max": 2, "edge_length": 0.2, "mesh": "quad"},
+        {"kind": "geodesics", "count": 2, "edge_length": 0.1},
+    ],
+    ids=lambda s: s["kind"],
+)
+def test_through_the_recipe_loader(surface):
+    from fabkit.recipe import load_recipe
+
+    _need_all_stages()
+    recipe = load_recipe(None, data={"name": "t", "surface": surface})
+    params = stage.params(recipe)
+    mesh = IntrinsicMesh.from_artifact(stage.run(params, {}, NullProgress()))
+    assert mesh.info["kind"] == surface["kind"]
+    np.testing.assert_allclose(mesh.info["mesh_area"], mesh.info["area"], rtol=0.02)
+
+
+def test_recipe_loader_refuses_oversized_meshes():
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    _need_all_stages()
+    with pytest.raises(RecipeError, match="edge_length"):
+        load_recipe(None, data={"name": "t", "surface": {"kind": "disk", "radius": 8, "edge_length": 0.02}})
