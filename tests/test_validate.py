@@ -120,8 +120,8 @@ def test_printer_overrides_reach_the_limits():
     assert art.info["ok"] is False
 
 
-def strutted_mushroom(struts: bool):
-    """Stem r 4, cap r 7 at z 20, and (optionally) 8 struts of r 0.5 at r 6 under the cap, labelled 'supports'."""
+def strutted_mushroom(struts: bool, strut_radius: float = 0.5):
+    """Stem r 4, cap r 7 at z 20, and (optionally) 8 struts at r 6 under the cap, labelled 'supports'."""
     import manifold3d as m3
 
     stem = m3.Manifold.cylinder(20.5, 4.0, 4.0, 48)
@@ -130,7 +130,7 @@ def strutted_mushroom(struts: bool):
     parts = [model]
     if struts:
         for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-            parts.append(m3.Manifold.cylinder(20.2, 0.5, 0.5, 12).translate((6.0 * np.cos(a), 6.0 * np.sin(a), 0.0)))
+            parts.append(m3.Manifold.cylinder(20.2, strut_radius, strut_radius, 12).translate((6.0 * np.cos(a), 6.0 * np.sin(a), 0.0)))
     united = m3.Manifold.batch_boolean(parts, m3.OpType.Add)
     mesh = united.to_mesh()
     v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
@@ -141,7 +141,7 @@ def strutted_mushroom(struts: bool):
         c = v[f].mean(axis=1)
         axes = np.array([[6.0 * np.cos(a), 6.0 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
         d = np.min(np.linalg.norm(c[:, None, :2] - axes[None], axis=2), axis=1)
-        labels[(d < 0.6) & (c[:, 2] < 20.0)] = 1
+        labels[(d < strut_radius + 0.1) & (c[:, 2] < 20.0)] = 1
     return Solid(v, f, face_labels=labels, info={"label_names": ["surface", "supports"] if struts else ["surface"]})
 
 
@@ -219,3 +219,17 @@ def test_params_take_the_section_and_the_support_plan():
     import json
 
     assert json.loads(json.dumps(p)) == p  # JSON-able: it is the cache key
+
+
+def test_thin_struts_are_not_held_to_the_wall_limit():
+    held = strutted_mushroom(struts=True, strut_radius=0.3)  # 0.6 mm struts, under the 0.8 mm wall limit
+    ins, _ = inputs_for(held)
+    art = stage.run(params(renders=False), ins, NullProgress())
+    assert {c["name"]: c for c in art.info["checks"]}["thickness"]["status"] == "pass"
+    unlabelled = Solid(held.vertices, held.faces, info={"label_names": ["surface"]})
+    ins, _ = inputs_for(unlabelled)
+    art = stage.run(params(renders=False), ins, NullProgress())
+    th = {c["name"]: c for c in art.info["checks"]}["thickness"]
+    assert th["status"] == "fail"
+    # across a 12-gon of circumradius 0.3 the wall is between the flat-to-flat 0.6 cos(15 deg) and 0.6 mm
+    assert 0.6 * np.cos(np.radians(15.0)) - 1e-4 <= th["value"] <= 0.6 + 1e-4

@@ -26,8 +26,17 @@ _NEEDS_SOLID = "the mesh is not a closed solid (see the solid check)"
 THICK_ENOUGH_FACTOR = 8.0
 
 
-def sample_surface(pm: PrintMesh, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def sample_surface(pm: PrintMesh, count: int, seed: int = 0, skip_faces: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Points uniformly distributed over the surface by area.
+
+    Parameters
+    ----------
+    pm : PrintMesh
+    count : int
+    seed : int
+        The same seed gives the same points.
+    skip_faces : (s,) int64, optional
+        Faces left out (struts).
 
     Returns
     -------
@@ -35,7 +44,9 @@ def sample_surface(pm: PrintMesh, count: int, seed: int = 0) -> tuple[np.ndarray
     face_index : (count,) int64
     """
     rng = np.random.default_rng(seed)
-    area = pm.face_areas
+    area = pm.face_areas.copy()
+    if skip_faces is not None and len(skip_faces):
+        area[np.asarray(skip_faces, dtype=np.int64)] = 0.0
     cdf = np.cumsum(area)
     face = np.searchsorted(cdf, rng.random(count) * cdf[-1], side="right").clip(0, len(area) - 1)
     r1, r2 = rng.random(count), rng.random(count)
@@ -78,13 +89,14 @@ def check_thickness(pm: PrintMesh, printer: dict, samples: int = L.THICKNESS_SAM
 
     Fails when the samples thinner than ``min_wall_mm`` cover more than
     :data:`~fabkit.report.limits.THIN_AREA_FRACTION_FAIL` of the surface;
-    fewer thin samples (tips, knife edges) warn.
+    fewer thin samples (tips, knife edges) warn. Strut faces
+    (``pm.strut_faces``) are not sampled: their tips are thin on purpose.
     """
     if pm.manifold is None:
         return not_checked("thickness", _NEEDS_SOLID, "mm")
     min_wall = printer["min_wall_mm"]
     two_widths = 2.0 * printer["nozzle_mm"]
-    pts, face = sample_surface(pm, samples)
+    pts, face = sample_surface(pm, samples, skip_faces=pm.strut_faces)
     normals = pm.face_normals[face]
     # Short rays first: long ones cost far more in the BVH, and only walls near
     # the limits matter; a ray that meets nothing within ``reach`` is a thick wall.

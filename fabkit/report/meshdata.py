@@ -50,6 +50,9 @@ class PrintMesh:
         ``anchor_reach_mm`` of one, horizontally, and no more than that above
         it, is held up by the strut.
     anchor_reach_mm : float, mm
+    strut_faces : (s,) int64, optional
+        Faces of support struts: thin by design (they break off), so the
+        thickness check does not sample them; the renders draw them apart.
     """
 
     vertices: np.ndarray
@@ -57,6 +60,7 @@ class PrintMesh:
     name: str = "print"
     anchors: np.ndarray | None = None
     anchor_reach_mm: float = 0.0
+    strut_faces: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)

@@ -32,6 +32,7 @@ DRAW_MAX_EDGES = 120_000
 #: Colours of the marks on the print (RGB 0-255).
 COLOURS = {
     "body": (205, 205, 200),
+    "support": (170, 190, 215),
     "overhang": (220, 40, 40),
     "thin": (255, 150, 0),
     "intersection": (140, 40, 200),
@@ -206,9 +207,11 @@ def render_model(uv: np.ndarray, model: str, edges: np.ndarray, edge_residual: n
     return _shot(pl)
 
 
-def _face_colours(n_faces: int, marks: dict) -> np.ndarray:
-    """(m, 3) uint8: the body colour, overhang and crossing faces marked."""
+def _face_colours(n_faces: int, marks: dict, strut_faces=None) -> np.ndarray:
+    """(m, 3) uint8: the body colour, struts paler, overhang and crossing faces marked."""
     rgb = np.tile(np.array(COLOURS["body"], dtype=np.uint8), (n_faces, 1))
+    if strut_faces is not None and len(strut_faces):
+        rgb[np.asarray(strut_faces, dtype=np.int64)] = COLOURS["support"]
     for key, colour in (("overhang_faces", "overhang"), ("intersecting_faces", "intersection")):
         idx = np.asarray(marks.get(key, []), dtype=np.int64)
         idx = idx[(idx >= 0) & (idx < n_faces)]
@@ -218,7 +221,7 @@ def _face_colours(n_faces: int, marks: dict) -> np.ndarray:
 
 def _draw_print(pl, pm, marks: dict) -> None:
     pv = _pv()
-    rgb = _face_colours(len(pm.faces), marks)
+    rgb = _face_colours(len(pm.faces), marks, pm.strut_faces)
     if len(pm.faces) > DRAW_MAX_FACES:
         import fast_simplification
 
@@ -226,7 +229,10 @@ def _draw_print(pl, pm, marks: dict) -> None:
             pm.vertices.astype(np.float32), pm.faces.astype(np.int32), target_count=DRAW_MAX_FACES
         )
         pl.add_mesh(_polydata(v, f), color=COLOURS["body"], ambient=0.35)
-        marked = np.flatnonzero(np.any(rgb != np.array(COLOURS["body"], dtype=np.uint8), axis=1))
+        plain = np.all(rgb == np.array(COLOURS["body"], dtype=np.uint8), axis=1) | np.all(
+            rgb == np.array(COLOURS["support"], dtype=np.uint8), axis=1
+        )
+        marked = np.flatnonzero(~plain)
         if len(marked):
             sub = _polydata(pm.vertices, pm.faces[marked])
             sub.cell_data["rgb"] = rgb[marked]
@@ -246,8 +252,10 @@ def _draw_print(pl, pm, marks: dict) -> None:
         pl.add_mesh(pv.PolyData(pts), color=COLOURS["island"], point_size=14, render_points_as_spheres=True)
 
 
-def _legend(marks: dict) -> list:
+def _legend(marks: dict, pm=None) -> list:
     items = []
+    if pm is not None and pm.strut_faces is not None and len(pm.strut_faces):
+        items.append(["supports", np.array(COLOURS["support"]) / 255])
     if len(marks.get("overhang_faces", [])):
         items.append(["overhang", np.array(COLOURS["overhang"]) / 255])
     if len(marks.get("thin_points", [])):
@@ -289,7 +297,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
         ("front (-y)", (0.0, -1.0, 0.0)),
         ("from below", (0.7, -0.7, -1.6)),
     )
-    legend = _legend(marks)
+    legend = _legend(marks, pm)
     for i, (label, direction) in enumerate(views):
         pl.subplot(0, i)
         pl.set_background("white")

@@ -20,17 +20,18 @@ def print_mesh(solid) -> "PrintMesh":
     """The support stage's solid as a PrintMesh, strut vertices as anchors.
 
     Faces labelled ``supports`` (``solid.info["label_names"]``) are the
-    struts; their vertices hold up overhangs within reach.
+    struts; their vertices hold up overhangs within reach, and their walls
+    are not held to ``min_wall_mm``.
     """
     from fabkit.report.meshdata import PrintMesh
 
     names = list(solid.info.get("label_names") or [])
-    anchors = None
+    anchors = strut_faces = None
     if "supports" in names:
-        strut_faces = solid.faces[solid.face_labels == names.index("supports")]
+        strut_faces = np.flatnonzero(solid.face_labels == names.index("supports"))
         if len(strut_faces):
-            anchors = solid.vertices[np.unique(strut_faces.ravel())]
-    return PrintMesh(solid.vertices, solid.faces, name="print", anchors=anchors)
+            anchors = solid.vertices[np.unique(solid.faces[strut_faces].ravel())]
+    return PrintMesh(solid.vertices, solid.faces, name="print", anchors=anchors, strut_faces=strut_faces)
 
 
 def _fidelity(inputs: dict[str, Artifact]):
