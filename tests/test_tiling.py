@@ -7,8 +7,7 @@ import pytest
 
 import fabkit.hyperbolic as hb
 from fabkit.artifact import from_bytes, to_bytes
-from fabkit.errors import StageFailed
-from fabkit.mesh import BEND, EDGE, IntrinsicMesh
+from fabkit.mesh import BEND, EDGE, SHEAR, IntrinsicMesh
 from fabkit.surfaces import estimate_faces, tiling
 
 CASES = {
@@ -281,8 +280,6 @@ def test_sections_refuse_bad_input():
         tiling.Section(tile_edge=0.5)
     with pytest.raises(pydantic.ValidationError):
         tiling.Section(depth=0)
-    with pytest.raises(StageFailed, match="surface.mesh"):
-        tiling.generate(tiling.Section(mesh="quad", depth=1))
 
 
 @pytest.mark.parametrize("case", ["soccer-h", "soccer-s", "237-radius"])
@@ -379,3 +376,52 @@ def test_centre_must_belong_to_the_pattern():
         tiling.Section(pattern="2,3,7", centre="hexagon")
     with pytest.raises(pydantic.ValidationError, match="expected one of ngon"):
         tiling.Section(centre="vertex_p")
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [dict(depth=2, edge_length=0.05), dict(curvature=1, edge_length=0.1), dict(pattern="2,3,7", depth=1, edge_length=0.04)],
+    ids=["soccer-h", "ball", "237"],
+)
+def test_quad_meshes_of_tilings(kw):
+    sec = tiling.Section(mesh="quad", **kw)
+    mesh = tiling.generate(sec)
+    info = mesh.info
+    K = sec.curvature
+    z = z_of(mesh)
+    f = mesh.faces
+    nq = info["n_quads"]
+    assert len(f) == 2 * nq and (mesh.spring_kind == SHEAR).sum() == 2 * nq
+    # the quads tile the patch exactly
+    fa = hb.triangle_area(mesh.model, z[f[:, 0]], z[f[:, 1]], z[f[:, 2]], K)
+    np.testing.assert_allclose(fa.sum(), info["area"], rtol=1e-9)
+    closed = info["closed"]
+    assert info["euler_characteristic"] == (2 if closed else 1)
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    assert len(np.unique(directed, axis=0)) == len(directed)
+    if closed:
+        X = hb.stereographic_to_sphere(z)
+        assert (np.einsum("ij,ij->i", X[f[:, 0]], np.cross(X[f[:, 1]], X[f[:, 2]])) > 0).all()
+    # targets from uv; a bending spring spans two cells
+    s = mesh.springs
+    np.testing.assert_allclose(mesh.rest, hb.distance(mesh.model, z[s[:, 0]], z[s[:, 1]], K), rtol=1e-12)
+    e = mesh.rest[mesh.spring_kind == EDGE]
+    b = mesh.rest[mesh.spring_kind == BEND]
+    assert b.min() > e.min() and b.max() <= 2 * e.max() + 1e-12
+    # each tile's faces carry its label and add up to its type's area
+    p = tiling.patch(sec)
+    face_tile = np.asarray(info["face_tile"])
+    tile_area = np.bincount(face_tile, weights=fa)
+    for t in range(info["n_tiles"]):
+        labels = np.unique(mesh.face_labels[face_tile == t])
+        assert len(labels) == 1
+        np.testing.assert_allclose(tile_area[t], p.pattern.types[labels[0]].area, rtol=1e-9)
+    # tile edges: quad sides (EDGE springs), their length the patch's tile edges'
+    edge_set = {tuple(x) for x in np.sort(s[mesh.spring_kind == EDGE], axis=1)}
+    assert {tuple(x) for x in info["tile_edges"]} <= edge_set
+    tl = np.asarray(info["tile_edges"])
+    c = p.corner_points[p.tile_edges]
+    np.testing.assert_allclose(
+        hb.distance(mesh.model, z[tl[:, 0]], z[tl[:, 1]], K).sum(), p.pattern.space.distance(c[:, 0], c[:, 1]).sum(), rtol=1e-9
+    )
+    assert abs(estimate_faces(sec) - len(f)) < 0.35 * len(f)  # coarse: the tiles round the segment counts

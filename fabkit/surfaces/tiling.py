@@ -37,8 +37,11 @@ its vertices; every tile edge is a chain of mesh edges. The automatic
 ``edge_length`` is the shortest tile edge / 8, longer if the patch would pass
 40 000 faces. At a tile corner of angle a the mesh cannot do better than an
 edge ratio of 2 sin(a/2) and a smallest angle of a: the (2,3,7) tiling's
-pi/7 corners bound them by 0.445 and 25.7 degrees. Triangles only
-(``mesh: quad`` is refused).
+pi/7 corners bound them by 0.445 and 25.7 degrees. With ``mesh: quad`` each
+triangle (of side 2.5 ``edge_length``) is split into three quads
+(:mod:`~fabkit.surfaces._tiling_quads`), with shear springs on both diagonals
+and bending springs two cells apart; ``face_tile`` and the labels then follow
+the faces, two triangles per quad (all first halves, then all second halves).
 
 Besides the common figures, ``info`` holds ``tile_counts`` (tiles per type),
 ``n_tiles``, ``tile_edge_length``, ``face_tile`` (the tile index of each face,
@@ -176,25 +179,31 @@ def _shortest_tile_edge(p) -> float:
     return float(min(np.min(space.distance(t.corners, np.roll(t.corners, -1, axis=0))) for t in p.pattern.types))
 
 
+def _faces_for(section: Section, h: float) -> float:
+    """About how many faces the patch gets at edge length ``h`` (quads: 6 faces per triangle of side 2.5 h)."""
+    from fabkit.hyperbolic import equilateral_triangle_area
+
+    area = patch(section).area
+    if section.mesh == "quad":
+        from fabkit.surfaces._tiling_quads import TRIANGLE_PER_QUAD
+
+        return 6.0 * area / float(equilateral_triangle_area(TRIANGLE_PER_QUAD * h, section.curvature))
+    return area / float(equilateral_triangle_area(h, section.curvature))
+
+
 def effective_edge_length(section: Section) -> float:
     """The mesh's target edge length: ``edge_length``, or the automatic one (see the key's description)."""
     if section.edge_length is not None:
         return float(section.edge_length)
-    from fabkit.hyperbolic import equilateral_triangle_area
-
-    p = patch(section)
-    h = _shortest_tile_edge(p) / MIN_SEGMENTS
-    while p.area / float(equilateral_triangle_area(h, section.curvature)) > TARGET_FACES:
+    h = _shortest_tile_edge(patch(section)) / MIN_SEGMENTS
+    while _faces_for(section, h) > TARGET_FACES:
         h *= 1.05
     return h
 
 
 def estimate_faces(section: Section) -> int:
     """Faces the mesh will have, about: the patch's area over an equilateral triangle's of the edge length."""
-    from fabkit.hyperbolic import equilateral_triangle_area
-
-    h = effective_edge_length(section)
-    return int(round(exact_area(section) / float(equilateral_triangle_area(h, section.curvature))))
+    return int(round(_faces_for(section, effective_edge_length(section))))
 
 
 def _pole_rotation(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
@@ -225,50 +234,59 @@ def generate(section: Section, base_dir=None):
         ``face_labels`` the tile type (``label_names`` the types' names),
         ``info`` as in the module docstring.
     """
-    from fabkit.surfaces._common import finish, require_triangle
     from fabkit.surfaces._tiling_mesh import mesh_patch
 
-    require_triangle(section, KIND)
     p = patch(section)
     h = effective_edge_length(section)
-    pm = mesh_patch(p, h)
+    quad = section.mesh == "quad"
+    if quad:
+        from fabkit.surfaces._tiling_quads import TRIANGLE_PER_QUAD, quad_bends, split_into_quads
+
+        pm = mesh_patch(p, TRIANGLE_PER_QUAD * h)
+        points, quads, pm = split_into_quads(p.pattern.space, pm)
+    else:
+        pm = mesh_patch(p, h)
+        points = pm.points
     space = p.pattern.space
-    points = pm.points
     pole_face = None
     if p.closed:
-        R, pole_face = _pole_rotation(points, pm.faces)
+        R, pole_face = _pole_rotation(points, quads[:, :3] if quad else pm.faces)
         points = points @ R.T
     uv = space.to_model(points)
+    z = uv[:, 0] + 1j * uv[:, 1]
     names = [t.name for t in p.pattern.types]
-    mesh = finish(
-        uv[:, 0] + 1j * uv[:, 1],
-        pm.faces,
-        model=space.model,
-        curvature=space.K,
-        edge_length=h,
-        area=p.area,
-        boundary_length=p.boundary_length,
-        face_labels=pm.face_type,
-        label_names=names,
-        extra_info={
-            "kind": KIND,
-            "pattern": section.pattern,
-            "pattern_name": p.pattern.description,
-            "tile_counts": p.counts(),
-            "n_tiles": int(len(p.tile_type)),
-            "tile_edge_length": p.pattern.edge_length,
-            "tile_euler_characteristic": p.euler_characteristic,
-            "closed": bool(p.closed),
-            "pole_face": pole_face,
-            "face_tile": pm.face_tile.tolist(),
-            "tile_edges": pm.tile_edge_segments.tolist(),
-            "tile_corners": pm.tile_corners.tolist(),
-            "tile_edge_paths": [q.tolist() for q in pm.tile_edge_paths],
-        },
-    )
+    face_tile = np.concatenate([pm.face_tile, pm.face_tile]) if quad else pm.face_tile
+    extra = {
+        "kind": KIND,
+        "pattern": section.pattern,
+        "pattern_name": p.pattern.description,
+        "tile_counts": p.counts(),
+        "n_tiles": int(len(p.tile_type)),
+        "tile_edge_length": p.pattern.edge_length,
+        "tile_euler_characteristic": p.euler_characteristic,
+        "closed": bool(p.closed),
+        "pole_face": pole_face,
+        "face_tile": face_tile.tolist(),
+        "tile_edges": pm.tile_edge_segments.tolist(),
+        "tile_corners": pm.tile_corners.tolist(),
+        "tile_edge_paths": [q.tolist() for q in pm.tile_edge_paths],
+    }
+    common = dict(model=space.model, curvature=space.K, edge_length=h, area=p.area, boundary_length=p.boundary_length, extra_info=extra)
+    if quad:
+        from fabkit.surfaces._common import finish_quads
+
+        mesh = finish_quads(z, quads, quad_bends(quads), **common)
+        mesh.face_labels = np.concatenate([pm.face_type, pm.face_type]).astype(np.int32)
+        mesh.label_names = names
+        own_faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    else:
+        from fabkit.surfaces._common import finish
+
+        mesh = finish(z, pm.faces, face_labels=pm.face_type, label_names=names, **common)
+        own_faces = pm.faces
     if pole_face is not None:
         # finish() turned every face counter-clockwise in uv; on the whole sphere
         # the faces next to the pole of projection cannot all be, so keep the
         # orientation of the construction: counter-clockwise seen from outside
-        mesh.faces = np.ascontiguousarray(pm.faces, dtype=np.int64)
+        mesh.faces = np.ascontiguousarray(own_faces, dtype=np.int64)
     return mesh
