@@ -352,3 +352,23 @@ def test_long_strip_keeps_exact_targets():
     np.testing.assert_allclose(mesh.info["mesh_area"], strip.exact_area(sec), rtol=0.01)
     e = mesh.rest[mesh.spring_kind == EDGE] / 0.25
     assert 0.75 < e.min() and e.max() < 1.4
+
+
+def test_pseudosphere_labels_the_part_past_the_rim():
+    sec = pseudosphere.Section(y_min=0.5, y_max=3.0, edge_length=0.1)
+    mesh = pseudosphere.generate(sec)
+    assert mesh.label_names == ["tractricoid (y>=1)", "past the rim (y<1)"]
+    z = mesh.uv[:, 0] + 1j * mesh.uv[:, 1]
+    y = mesh.uv[:, 1][mesh.faces]
+    assert np.all(y[mesh.face_labels == 0] >= 1 - 1e-12) and np.all(y[mesh.face_labels == 1] <= 1 + 1e-12)
+    for label, (a, b) in enumerate([(1.0, 3.0), (0.5, 1.0)]):
+        f = mesh.faces[mesh.face_labels == label]
+        corners = [z[f[:, 0]]]
+        for col in (1, 2):
+            w = z[f[:, col]]
+            corners.append(np.where(np.abs(w - corners[0]) > np.pi, w - np.sign((w - corners[0]).real) * 2 * np.pi, w))
+        area = hb.triangle_area("upper_half_plane", *corners).sum()
+        np.testing.assert_allclose(area, hb.horocyclic_band_area(2 * np.pi, a, b), rtol=0.01)
+    # inside the rim the band is the tractricoid: its exact embedding realises the targets
+    v = np.unique(mesh.faces[mesh.face_labels == 0])
+    assert hb.tractricoid(z[v]).shape == (len(v), 3)

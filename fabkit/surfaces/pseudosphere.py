@@ -7,6 +7,10 @@ reaches past the rim and must ruffle. Rows are the horocycles, spaced
 ``round(2π / (y edge))`` vertices; the seam ``x = 0 ~ 2π`` is glued (no vertex
 is repeated), and springs across it are measured with one end moved by 2π
 (``period: {"type": "translation_x", "value": 2π}``). Area ``2π(1/y_min − 1/y_max)``.
+
+When the band crosses the rim (``y_min < 1 < y_max``) the horocycle ``y = 1``
+is a row, and faces are labelled ``tractricoid (y>=1)`` (0) and ``past the
+rim (y<1)`` (1).
 """
 
 from __future__ import annotations
@@ -59,12 +63,20 @@ def generate(section: Section):
         )
     if section.mesh == "quad":
         return _quads(section, e)
-    heights = np.exp(row_positions([np.log(section.y_min), np.log(section.y_max)], e))
-    heights[0], heights[-1] = section.y_min, section.y_max
+    a, b = section.y_min, section.y_max
+    past_rim = a < 1.0 < b
+    breaks = [np.log(a), 0.0, np.log(b)] if past_rim else [np.log(a), np.log(b)]
+    heights = np.exp(row_positions(breaks, e))
+    heights[0], heights[-1] = a, b
     counts = row_counts(PERIOD_X / heights, e, minimum=6, stagger=False)
     params = closed_row_params(counts)
     row_of_vertex, faces, _ = mesh_closed_rows(params)
     z = PERIOD_X * np.concatenate(params) + 1j * heights[row_of_vertex]
+    labels, names = None, None
+    if past_rim:
+        # the rim y = 1 is a row: faces below it lie past Beltrami's rim
+        labels = (heights[row_of_vertex][faces].min(axis=1) < 1.0 - 1e-12).astype(np.int32)
+        names = ["tractricoid (y>=1)", "past the rim (y<1)"]
     return finish(
         z,
         faces,
@@ -74,6 +86,8 @@ def generate(section: Section):
         area=exact_area(section),
         boundary_length=float(PERIOD_X / section.y_min + PERIOD_X / section.y_max),
         period={"type": "translation_x", "value": float(PERIOD_X)},
+        face_labels=labels,
+        label_names=names,
         extra_info={"kind": KIND},
     )
 
