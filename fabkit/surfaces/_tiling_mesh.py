@@ -10,8 +10,10 @@ centre (Klein / gnomonic / flat, where its edges are straight):
   the tangent plane at the centre and carried by the exponential map, keeping
   the points at least half a spacing inside;
 * the points are Delaunay-triangulated in the chart and the interior points
-  are relaxed a few times (each to the mean of its neighbours, in normal
-  coordinates about the centre), re-triangulating after each step.
+  are relaxed (in normal coordinates about the centre, re-triangulating after
+  each step): Laplacian steps, then steps along the edges towards the edge
+  length; between rounds, interior points with an edge under 0.7 of the
+  length are dropped and edges over 1.4 of it get their midpoint.
 
 The edge points are moved outward by a hair (1e-7 of the chart's size) before
 triangulating, which makes the polygon strictly convex: every hull edge is a
