@@ -425,3 +425,10 @@ def test_quad_meshes_of_tilings(kw):
         hb.distance(mesh.model, z[tl[:, 0]], z[tl[:, 1]], K).sum(), p.pattern.space.distance(c[:, 0], c[:, 1]).sum(), rtol=1e-9
     )
     assert abs(estimate_faces(sec) - len(f)) < 0.35 * len(f)  # coarse: the tiles round the segment counts
+
+
+def test_the_same_section_gives_the_same_bytes():
+    sec = tiling.Section(curvature=1, edge_length=0.12)
+    first = to_bytes(tiling.generate(sec).to_artifact())
+    tiling._patch.cache_clear()
+    assert to_bytes(tiling.generate(sec).to_artifact()) == first
