@@ -307,6 +307,7 @@ def test_sections_refuse_bad_input():
     with pytest.raises(pydantic.ValidationError):
         geodesics.Section(spacing=0.3, ribbon_width=0.4)
     for t in surfaces.section_types():
+        assert t.__doc__ and t.__doc__.strip(), t  # the recipe reference's line for the kind
         for name, field in t.model_fields.items():
             assert field.description, (t, name)
 

@@ -18,6 +18,8 @@ DEFAULT_EDGE = 0.05
 
 
 class Section(CommonSection):
+    """The points between `inner_radius` and `outer_radius` of a centre: the dress, with a waist and a ruffled hem."""
+
     kind: Literal["annulus"] = Field(default="annulus", description="the annulus between two circles about one centre")
     inner_radius: float = Field(default=1.0, gt=0, description="radius of the inner circle (the waist), hyperbolic units")
     outer_radius: float = Field(default=3.0, gt=0, description="radius of the outer circle (the hem), hyperbolic units")

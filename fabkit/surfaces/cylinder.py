@@ -28,6 +28,8 @@ DEFAULT_EDGE = 0.0345
 
 
 class Section(CommonSection):
+    """The points within `width` of a closed geodesic of length `core_length`: the paper lantern (also the flat cylinder)."""
+
     kind: Literal["cylinder"] = Field(default="cylinder", description="collar of a closed geodesic (quotient by a dilation)")
     core_length: float = Field(default=6.0, gt=0, description="length of the closed core geodesic, hyperbolic units")
     width: float = Field(default=1.5, gt=0, description="distance from the core to each boundary curve (half the collar's width), hyperbolic units")

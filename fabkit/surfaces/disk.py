@@ -22,6 +22,8 @@ DEFAULT_EDGE = 0.087
 
 
 class Section(CommonSection):
+    """The geodesic disk of `radius` about a point (in curvature -1, 0 or +1), optionally labelled in concentric rings."""
+
     kind: Literal["disk"] = Field(default="disk", description="the geodesic disk of `radius`")
     radius: float = Field(default=4.0, gt=0, description="geodesic radius, in hyperbolic units (radians of the unit sphere for curvature +1)")
     rings: list[float] | None = Field(

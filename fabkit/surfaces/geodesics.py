@@ -33,6 +33,8 @@ DEFAULT_EDGE = 0.021
 
 
 class Section(CommonSection):
+    """Ribbons along `count` geodesics that start parallel, perpendicular to one common geodesic, then diverge (stay parallel when flat, converge on the sphere)."""
+
     kind: Literal["geodesics"] = Field(default="geodesics", description="ribbons along geodesics perpendicular to one common geodesic")
     count: int = Field(default=5, ge=1, le=64, description="number of geodesics (ribbons)")
     spacing: float = Field(default=1.0, gt=0, description="distance between the geodesics' feet along the common geodesic, hyperbolic units")

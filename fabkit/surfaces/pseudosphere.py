@@ -28,6 +28,8 @@ PERIOD_X = 2 * np.pi
 
 
 class Section(CommonSection):
+    """The horocyclic band y_min <= y <= y_max of the half-plane modulo x -> x + 2 pi: Beltrami's pseudosphere, ruffled past its rim when y_min < 1."""
+
     kind: Literal["pseudosphere"] = Field(default="pseudosphere", description="horocyclic band of the half-plane modulo x -> x + 2 pi")
     y_min: float = Field(default=0.6, gt=0, description="lower horocycle, height in the upper half-plane (y >= 1 stays on Beltrami's tractricoid)")
     y_max: float = Field(default=8.0, gt=0, description="upper horocycle, height in the upper half-plane (the narrow end, of length 2 pi / y_max)")

@@ -28,6 +28,8 @@ DEFAULT_EDGE = 0.04
 
 
 class Section(CommonSection):
+    """The points within `width` of a geodesic segment of `length`: the sea slug (also flat and spherical)."""
+
     kind: Literal["strip"] = Field(default="strip", description="equidistant band about a geodesic segment")
     length: float = Field(default=8.0, gt=0, description="length of the core geodesic segment, hyperbolic units")
     width: float = Field(default=1.5, gt=0, description="distance from the core to each long side (half the strip's width), hyperbolic units")
