@@ -69,11 +69,10 @@ def _all_tiles(pattern: Pattern, max_distance: float) -> _Tiles:
     space = pattern.space
     groups = enumerate_triangles(space, pattern.triangle, max_distance)
     mats, types, cents = [], [], []
-    triangle_kind = len(pattern.per_triangle) == 1 and pattern.types[0].name == "triangle_even"
     for ti, h in pattern.per_triangle:
         M = groups @ h
         mats.append(M)
-        if triangle_kind:
+        if pattern.by_parity:
             types.append(np.where(np.linalg.det(M) > 0, 0, 1))
         else:
             types.append(np.full(len(M), ti))

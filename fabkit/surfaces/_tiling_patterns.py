@@ -72,6 +72,9 @@ class Pattern:
     description : str
     centres : dict of name -> (3,) float64
         Points a patch may be centred on (the first is the default).
+    by_parity : bool
+        Tile type 0 for the images by an even number of reflections, 1 for odd
+        (instead of the type of ``per_triangle``).
     """
 
     space: Space
@@ -81,6 +84,7 @@ class Pattern:
     edge_length: float | None
     description: str
     centres: dict
+    by_parity: bool = False
 
 
 #: the centres a patch of each pattern family may have, the default first
@@ -161,6 +165,7 @@ def triangle_pattern(space: Space, p: int, q: int, r: int, flat_scale: float | N
         sides[0] if len(set(np.round(sides, 12))) == 1 else None,
         f"({p},{q},{r}) triangle tiling",
         dict(zip(TRIANGLE_CENTRES, (tri[2], tri[1], tri[0], centre))),
+        by_parity=True,
     )
 
 
