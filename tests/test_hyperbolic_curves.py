@@ -150,3 +150,17 @@ def test_geodesic_arc_is_a_geodesic():
     k = hb.poincare_to_klein(pts)
     cross = ((k[1:] - k[0]) * np.conj(k[-1] - k[0])).imag
     np.testing.assert_allclose(cross, 0, atol=1e-12)
+
+
+def test_hypercycle_about_any_geodesic():
+    z, w = 0.3 - 0.2j, -0.1 + 0.6j
+    f = hb.geodesic_frame(z, w)
+    d = float(hb.poincare_distance(np.complex128(z), np.complex128(w)))
+    np.testing.assert_allclose(f(np.complex128(0)), z, atol=1e-14)
+    np.testing.assert_allclose(f(np.complex128(np.tanh(d / 2))), w, atol=1e-12)
+    # the hypercycle at distance 0.7 over the segment z-w: length d cosh 0.7, every point 0.7 from the geodesic
+    s = np.linspace(0, d, 20001)
+    h = f(hb.fermi_to_poincare(s, 0.7))
+    np.testing.assert_allclose(hb.polyline_length(h), d * np.cosh(0.7), rtol=1e-7)
+    feet = f(hb.fermi_to_poincare(s, 0.0))
+    np.testing.assert_allclose(hb.poincare_distance(h, feet), 0.7, rtol=1e-10)

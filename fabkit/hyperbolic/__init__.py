@@ -51,6 +51,7 @@ from fabkit.hyperbolic.curves import (
     fermi_to_sphere,
     fermi_to_poincare,
     geodesic_arc,
+    geodesic_frame,
     geodesic_point,
     halfplane_to_fermi,
     horocycle_points,

@@ -28,6 +28,7 @@ __all__ = [
     "halfplane_to_fermi",
     "geodesic_point",
     "geodesic_arc",
+    "geodesic_frame",
     "circle_points",
     "hypercycle_points",
     "horocycle_points",
@@ -135,6 +136,26 @@ def geodesic_point(z, w, t) -> np.ndarray:
     w0 = (w - z) / (1.0 - np.conj(z) * w)
     p = np.tanh(np.asarray(t, dtype=np.float64) / 2.0) * w0 / np.abs(w0)
     return (p + z) / (1.0 + np.conj(z) * p)
+
+
+def geodesic_frame(z: complex, w: complex):
+    """The disk isometry taking the real diameter to the geodesic through ``z`` and ``w``.
+
+    It takes 0 to ``z`` and the direction of ``+1`` to that of ``w``, so
+    ``geodesic_frame(z, w)(fermi_to_poincare(s, r))`` are Fermi coordinates
+    about the geodesic ``z w`` (``s`` from ``z`` towards ``w``), and with
+    ``r = d`` fixed, points of the hypercycle at distance ``d`` from it.
+
+    Returns
+    -------
+    :class:`~fabkit.hyperbolic.isometries.Mobius`
+    """
+    from fabkit.hyperbolic.isometries import disk_rotation, disk_translation, recentre
+
+    w0 = complex(recentre(complex(z), complex(w)))
+    if w0 == 0:
+        raise ValueError("geodesic_frame needs two distinct points")
+    return disk_translation(complex(z)) @ disk_rotation(float(np.angle(w0)))
 
 
 def geodesic_arc(z: complex, w: complex, n: int) -> np.ndarray:
