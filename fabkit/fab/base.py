@@ -22,7 +22,7 @@ part to a slicer).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -61,12 +61,58 @@ class BasePlan:
         Struts coming down onto ``part`` from above end this far into it.
     info : dict
         Dimensions for the stage's report.
+    contains : callable or None
+        ``contains(points (k, 3) mm) -> (k,) bool``: points inside the base
+        (already held; no strut needed there).
     """
 
     lift_mm: float
     part: Any
     landing_z_mm: float = 0.0
-    info: dict = None  # type: ignore[assignment]
+    info: dict = field(default_factory=dict)
+    contains: Callable[[np.ndarray], np.ndarray] | None = None
+
+
+def inside_polygons(xy: np.ndarray, polygons: list[np.ndarray]) -> np.ndarray:
+    """Even-odd point-in-polygon test.
+
+    Parameters
+    ----------
+    xy : (k, 2) float64, mm
+    polygons : list of (p, 2) float64
+        Closed contours (outer boundaries and holes, as
+        ``CrossSection.to_polygons()`` gives them).
+
+    Returns
+    -------
+    (k,) bool
+    """
+    xy = np.asarray(xy, np.float64).reshape(-1, 2)
+    inside = np.zeros(len(xy), dtype=bool)
+    x, y = xy[:, 0:1], xy[:, 1:2]
+    for poly in polygons:
+        a = np.asarray(poly, np.float64)
+        b = np.roll(a, -1, axis=0)
+        crosses = (a[:, 1] > y) != (b[:, 1] > y)  # (k, p)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        inside ^= (np.count_nonzero(crosses & (x < x_at), axis=1) % 2).astype(bool)
+    return inside
+
+
+def _slab(outline, height_mm: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Points inside the extruded ``outline`` (a CrossSection), 0 <= z < height."""
+    polys = [np.asarray(p, np.float64) for p in outline.to_polygons()]
+
+    def contains(p: np.ndarray) -> np.ndarray:
+        p = np.asarray(p, np.float64).reshape(-1, 3)
+        low = (p[:, 2] < height_mm) & (p[:, 2] >= 0)
+        out = np.zeros(len(p), dtype=bool)
+        if low.any():
+            out[low] = inside_polygons(p[low, :2], polys)
+        return out
+
+    return contains
 
 
 def _overlap(opt: BaseOptions) -> float:
@@ -90,6 +136,7 @@ def _plate(model, opt: BaseOptions) -> BasePlan:
         part=part,
         landing_z_mm=opt.base_height_mm - ov,
         info={"kind": "plate", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
+        contains=_slab(outline, opt.base_height_mm),
     )
 
 
@@ -111,6 +158,7 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
         part=part,
         landing_z_mm=opt.base_height_mm - ov,
         info={"kind": "rim", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
+        contains=_slab(outline, opt.base_height_mm),
     )
 
 
@@ -146,6 +194,14 @@ def _pedestal(model, opt: BaseOptions) -> BasePlan:
         (0.0, 0.0, opt.base_height_mm - ov)
     )
     part = (foot + column).translate((axis[0], axis[1], 0.0))
+    centre = np.array([axis[0], axis[1]], dtype=np.float64)
+
+    def contains(p: np.ndarray) -> np.ndarray:
+        p = np.asarray(p, np.float64).reshape(-1, 3)
+        r = np.linalg.norm(p[:, :2] - centre, axis=1)
+        in_column = (r < r_col) & (p[:, 2] < top)
+        in_foot = (r < 0.5 * opt.foot_diameter_mm) & (p[:, 2] < opt.base_height_mm)
+        return (in_column | in_foot) & (p[:, 2] >= 0)
     return BasePlan(
         lift_mm=lift,
         part=part,
@@ -157,6 +213,7 @@ def _pedestal(model, opt: BaseOptions) -> BasePlan:
             "column_top_mm": float(top),
             "overlap_mm": ov,
         },
+        contains=contains,
     )
 
 

@@ -24,6 +24,7 @@ whatever their slope.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -62,14 +63,22 @@ class SupportPoints:
     dropped: int = 0
 
 
-def _local_minima(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Indices of vertices strictly below all their edge neighbours."""
+def _local_minima(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """Indices of vertices no higher than any edge neighbour, on the underside.
+
+    Ties count (a trough whose two lowest vertices are level holds both);
+    the area-weighted vertex normal must point down, so that level vertices
+    on top of a flat face are not taken for minima.
+    """
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     z = vertices[:, 2]
     neigh_min = np.full(len(vertices), np.inf)
     np.minimum.at(neigh_min, e[:, 0], z[e[:, 1]])
     np.minimum.at(neigh_min, e[:, 1], z[e[:, 0]])
-    return np.flatnonzero(z < neigh_min)
+    vn_z = np.zeros(len(vertices))
+    for k in range(3):
+        np.add.at(vn_z, faces[:, k], area * normals[:, 2])
+    return np.flatnonzero((z <= neigh_min) & (vn_z < 0))
 
 
 def _area_samples(
@@ -86,6 +95,8 @@ def _area_samples(
     points : (s, 3) float64, mm
     weight : (s,) float64, mm², the area each point stands for (sums to the total area)
     """
+    if len(faces) == 0:
+        return np.zeros((0, 3)), np.zeros(0)
     density = 16.0 / spacing_mm**2
     total = float(area.sum())
     if total * density > max_samples:
@@ -105,7 +116,11 @@ def _area_samples(
 
 
 def support_points(
-    vertices: np.ndarray, faces: np.ndarray, options: StrutOptions, rest_z_mm: float | None
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    options: StrutOptions,
+    rest_z_mm: float | None,
+    exclude: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> SupportPoints:
     """Choose the points of the model's underside that need a strut.
 
@@ -118,6 +133,10 @@ def support_points(
         Height of what the model rests on (its lowest point on a plate or the
         bed); points within ``min_gap_mm`` above it need no strut. None when
         the model rests on nothing (a pedestal).
+    exclude : callable, optional
+        ``exclude(points (k, 3)) -> (k,) bool``: points already held (inside
+        the base); they are dropped before the thinning, so that a cell
+        half inside the base still gets a strut from its other half.
 
     Returns
     -------
@@ -130,9 +149,12 @@ def support_points(
     down = overhang_mask(normals[:, 2], options.overhang_deg) & (V[F, 2].min(axis=1) > floor)
     idx = np.flatnonzero(down)
     pts, kinds, weight = [], [], []
-    if len(idx):
-        s = options.spacing_mm
-        samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=s)
+    s = options.spacing_mm
+    samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=s)
+    if exclude is not None and len(samples):
+        free = ~np.asarray(exclude(samples), dtype=bool)
+        samples, sample_area = samples[free], sample_area[free]
+    if len(samples):
         cell = np.floor(samples / s).astype(np.int64)
         _, group = np.unique(cell, axis=0, return_inverse=True)
         group = group.reshape(-1)
@@ -149,17 +171,37 @@ def support_points(
             pts.append(q)
             kinds.append(0)
             weight.append(q[2])
-    minima = _local_minima(V, F)
+    minima = _local_minima(V, F, normals, area)
     minima = minima[V[minima, 2] > floor]
-    existing = np.array(pts).reshape(-1, 3)
-    for v in minima:
-        p = V[v]
-        if len(existing) and np.min(np.linalg.norm(existing - p, axis=1)) < 0.5 * options.spacing_mm:
+    if exclude is not None and len(minima):
+        minima = minima[~np.asarray(exclude(V[minima]), dtype=bool)]
+    # A minimum with an overhang sample as low beside it (a flat ceiling's
+    # edge) is held already. Other minima win: thinned among themselves
+    # (lowest first), they replace the higher samples around them, so that
+    # the lowest point of a trough is the one held.
+    sample_pts = np.array(pts).reshape(-1, 3)
+    held: list[np.ndarray] = []
+    for v in minima[np.argsort(V[minima, 2], kind="stable")]:
+        q = V[v]
+        if held and np.min(np.linalg.norm(np.array(held) - q, axis=1)) < 0.5 * s:
             continue
-        pts.append(p)
+        if len(sample_pts):
+            near = np.linalg.norm(sample_pts - q, axis=1) < 0.5 * s
+            if np.any(sample_pts[near, 2] <= q[2] + 0.5 * options.tip_mm):
+                continue
+        held.append(q)
+    if held and pts:
+        from scipy.spatial import cKDTree
+
+        dist, _ = cKDTree(np.array(held)).query(np.array(pts))
+        far = dist >= 0.5 * s
+        pts = [q for q, f in zip(pts, far) if f]
+        kinds = [k for k, f in zip(kinds, far) if f]
+        weight = [w for w, f in zip(weight, far) if f]
+    for q in held:
+        pts.append(q)
         kinds.append(1)
-        weight.append(p[2] - 1e6)  # minima first
-        existing = np.vstack([existing, p])
+        weight.append(q[2] - 1e6)  # minima first when capping at max_struts
     pts = np.array(pts, dtype=np.float64).reshape(-1, 3)
     kinds = np.array(kinds, dtype=np.int8)
     dropped = 0
@@ -211,16 +253,27 @@ def strut_profile(
     return np.array(lower + upper, dtype=np.float64)
 
 
-def strut_solid(top: np.ndarray, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4):
+def strut_solid(
+    top: np.ndarray,
+    bottom_z: float,
+    bottom: str,
+    options: StrutOptions,
+    overlap_mm: float = 0.4,
+    phase_deg: float = 0.0,
+):
     """One strut as a ``manifold3d.Manifold``: :func:`strut_profile` revolved, moved under ``top``.
 
     Parameters
     ----------
     top : (3,) float64, mm
         The supported point on the model's underside.
+    phase_deg : float, degrees
+        Turn of the polygonal strut about its axis.
     """
     from manifold3d import CrossSection, Manifold
 
     prof = strut_profile(float(top[2]), bottom_z, bottom, options, overlap_mm)
     solid = Manifold.revolve(CrossSection([prof]), options.circular_segments)
+    if phase_deg:
+        solid = solid.rotate((0.0, 0.0, float(phase_deg)))
     return solid.translate((float(top[0]), float(top[1]), 0.0))

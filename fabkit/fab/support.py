@@ -6,9 +6,14 @@
 1. rotate (:mod:`fabkit.fab.orient`: ``"auto"``, ``"none"`` or Euler degrees),
    centre the bounding box on x = y = 0 and put the lowest point on z = 0;
 2. plan the base (:mod:`fabkit.fab.base`) and lift the model onto it;
-3. find the support points and build the struts (:mod:`fabkit.fab.struts`);
+3. find the support points and where each strut ends, by a ray cast straight
+   down: on the model below, on the base, or on the bed (:mod:`fabkit.fab.struts`);
 4. union model, base and struts in one ``Manifold.batch_boolean(..., Add)``;
-5. check: status NoError, one body; put the lowest point on z = 0.
+5. check: status NoError, one body, no two vertices equal in float32 (as the
+   STL stores them; such a pair, left by the union, is merged when an edge of
+   nanometres joins them and the mesh stays manifold, else the union is
+   redone with the struts turned a fraction of a segment); lowest point on
+   z = 0.
 
 Face labels of the model's faces survive the union (manifold3d keeps each
 triangle's source face id); base faces get the label ``base`` and strut faces
@@ -22,11 +27,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fabkit.errors import StageFailed
-from fabkit.fab.base import BaseOptions, plan_base
+from fabkit.fab.base import BaseOptions, BasePlan, plan_base
 from fabkit.fab.orient import (
+    CONTACT_MM,
     auto_orientation,
     euler_deg_from_rotation,
+    face_areas_normals,
     figures,
+    overhang_mask,
     rotation_from_euler_deg,
 )
 from fabkit.fab.struts import StrutOptions, strut_solid, support_points
@@ -34,6 +42,17 @@ from fabkit.mesh import Solid
 
 #: Edges shorter than this (mm) are collapsed after the union.
 CLEAN_MM = 1e-4
+
+#: Edges shorter than this (mm) are collapsed by :func:`collapse_tiny_edges`.
+TINY_EDGE_MM = 1e-6
+
+#: Unions tried (each with the struts turned further) before giving up on
+#: vertices that coincide in float32.
+UNION_ATTEMPTS = 4
+
+#: ``orient: auto`` on a pedestal only chooses between the model's up and
+#: upside down: a pedestal holds a disk or a coral as it was made, from below.
+PEDESTAL_DIRECTIONS = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -57,9 +76,13 @@ class StandOptions:
     strut_options: StrutOptions = field(default_factory=StrutOptions)
 
 
-#: ``orient: auto`` on a pedestal only chooses between the model's up and
-#: upside down: a pedestal holds a disk or a coral as it was made, from below.
-PEDESTAL_DIRECTIONS = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+@dataclass(frozen=True)
+class Strut:
+    """One planned strut: the point it holds (mm), where it ends (mm) and on what."""
+
+    top: np.ndarray
+    bottom_z: float
+    bottom: str  # "bed", "base" or "model"
 
 
 def _rotation(orient, vertices, faces, overhang_deg, base: str) -> np.ndarray:
@@ -107,19 +130,182 @@ def to_manifold(vertices: np.ndarray, faces: np.ndarray, original_id: int | None
     return m
 
 
-def _labels_from_runs(mesh, model_id: int, model_labels: np.ndarray, other_label: np.ndarray) -> np.ndarray:
-    """Per output triangle: the model's label via face id, else the label of its source part."""
-    n_tri = len(mesh.tri_verts)
+def _is_manifold(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    from manifold3d import Manifold, Mesh64
+
+    m = Manifold(Mesh64(vert_properties=np.ascontiguousarray(vertices), tri_verts=np.ascontiguousarray(faces, np.uint64)))
+    return m.status().name == "NoError" and not m.is_empty()
+
+
+def float32_collisions(vertices: np.ndarray) -> np.ndarray:
+    """Indices of vertices that share their float32 coordinates with another one.
+
+    An STL stores float32 and readers weld equal coordinates, so such
+    vertices would join and make edges non-manifold.
+    """
+    _, inv, cnt = np.unique(vertices.astype(np.float32), axis=0, return_inverse=True, return_counts=True)
+    return np.flatnonzero(cnt[inv.reshape(-1)] > 1)
+
+
+def collapse_tiny_edges(
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TINY_EDGE_MM
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge the ends of edges shorter than ``tol_mm`` and drop the faces that collapse.
+
+    manifold3d's own ``simplify`` leaves some edges of a few nanometres where
+    coplanar faces of the union meet (a strut's foot beside a pedestal's foot,
+    both on z = 0); their ends coincide in float32. The caller checks that
+    the result is still a valid manifold.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64
+
+    Returns
+    -------
+    vertices : (n', 3) float64, mm
+    faces : (m', 3) int64
+    kept : (m',) int64
+        Index in ``faces`` of each face kept (to carry labels).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    short = e[np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1) < tol_mm]
+    if not len(short):
+        return vertices, faces, np.arange(len(faces))
+    n = len(vertices)
+    graph = coo_matrix((np.ones(len(short)), (short[:, 0], short[:, 1])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    # each group keeps its lowest-index vertex, in the original order
+    rep = np.full(comp.max() + 1, n)
+    np.minimum.at(rep, comp, np.arange(n))
+    keep_v = np.zeros(n, bool)
+    keep_v[rep] = True
+    new_index = np.cumsum(keep_v) - 1
+    remap = new_index[rep[comp]]
+    F = remap[faces]
+    ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+    return vertices[keep_v], F[ok], np.flatnonzero(ok)
+
+
+def _foot_ring(p: np.ndarray, so: StrutOptions, plan: BasePlan) -> np.ndarray:
+    """(16, 3) points round where a strut's foot would stand, halfway up the base."""
+    ang = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    r = so.pillar_mm + 0.1
+    z = 0.5 * float(plan.info.get("height_mm", 0.0))
+    return np.column_stack([p[0] + r * np.cos(ang), p[1] + r * np.sin(ang), np.full(16, z)])
+
+
+def plan_struts(model, plan: BasePlan, vertices: np.ndarray, faces: np.ndarray, options: StandOptions):
+    """Support points and where each strut ends.
+
+    Parameters
+    ----------
+    model : manifold3d.Manifold
+        The model in print coordinates (lifted onto its base).
+    vertices, faces : the same model as arrays (mm).
+
+    Returns
+    -------
+    struts : list of Strut
+    dropped : int
+        Support points beyond ``max_struts``.
+    """
+    so = options.strut_options
+    rest = None if options.base == "pedestal" else plan.lift_mm
+    sp = support_points(vertices, faces, so, rest, exclude=plan.contains)
+    struts = []
+    for p in sp.points:
+        strut = _land(model, plan, p, so)
+        if strut is not None and strut.bottom == "bed" and plan.contains is not None:
+            ring = _foot_ring(p, so, plan)
+            inside = plan.contains(ring)
+            if inside.any():
+                # A foot beside the base would meet the base's bottom in one
+                # plane (slivers): move the strut clear of it, under the model.
+                strut = _clear_of_base(model, plan, p, so, ring, inside)
+        if strut is not None:
+            struts.append(strut)
+    return struts, sp.dropped
+
+
+def _land(model, plan: BasePlan, p: np.ndarray, so: StrutOptions) -> Strut | None:
+    """Where a strut from ``p`` straight down ends; None when ``p`` needs none."""
+    start = (p[0], p[1], p[2] - 1e-3)
+    end = (p[0], p[1], -1.0)
+    hits = model.ray_cast(start, end)
+    if len(hits) % 2:  # starts inside the model (a fold touching itself): nothing to hold
+        return None
+    z_model = max((h.position[2] for h in hits), default=-np.inf)
+    z_base = -np.inf
+    if plan.part is not None:
+        bh = plan.part.ray_cast(start, end)
+        if len(bh) % 2:  # inside the base already
+            return None
+        if bh:
+            z_base = max(h.position[2] for h in bh)
+    if z_model > max(z_base, 0.0):
+        if p[2] - z_model < so.min_gap_mm + so.tip_mm:
+            return None  # the model below is close enough to bridge
+        return Strut(p, float(z_model), "model")
+    if z_base > -np.inf:
+        return Strut(p, float(z_base), "base")
+    return Strut(p, 0.0, "bed")
+
+
+def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, steps: int = 6) -> Strut | None:
+    """Move a bed strut away from the base until its foot is clear, re-aiming its tip at the model."""
+    away = -(ring[inside, :2] - p[:2]).mean(axis=0)
+    norm = np.linalg.norm(away)
+    if norm == 0:
+        return None
+    away /= norm
+    step = 0.25 * so.pillar_mm
+    for k in range(1, steps + 1):
+        xy = p[:2] + k * step * away
+        q = np.array([xy[0], xy[1], p[2]])
+        if plan.contains(_foot_ring(q, so, plan)).any():
+            continue
+        # the model's underside above the new spot, near the old tip
+        reach = so.spacing_mm
+        hits = model.ray_cast((xy[0], xy[1], p[2] - reach), (xy[0], xy[1], p[2] + reach))
+        below = [h for h in hits if h.normal[2] < 0]
+        if not below:
+            return None
+        top = np.array([xy[0], xy[1], min(h.position[2] for h in below)])
+        strut = _land(model, plan, top, so)
+        return strut if strut is not None and strut.bottom == "bed" else None
+    return None
+
+
+def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap_mm: float, phase_deg: float):
+    from manifold3d import Manifold, OpType
+
+    parts = [model] + ([base_part] if base_part is not None else [])
+    parts += [
+        strut_solid(s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm, phase_deg=phase_deg)
+        for s in struts
+    ]
+    united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
+    # Collapse the slivers the union leaves where struts cut faces (edges far
+    # below print resolution), so that no two vertices meet in float32.
+    return united.simplify(CLEAN_MM)
+
+
+def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, base_label: int, strut_label: int):
+    """Per output triangle: the model's label (through its source face id), ``base`` or ``supports``."""
     run_index = np.asarray(mesh.run_index, np.int64) // 3
-    run_ids = np.asarray(mesh.run_original_id, np.int64)
+    src = np.repeat(np.asarray(mesh.run_original_id, np.int64), np.diff(run_index))
     face_id = np.asarray(mesh.face_id, np.int64)
-    tri_run = np.repeat(np.arange(len(run_ids)), np.diff(run_index))
-    assert len(tri_run) == n_tri
-    src = run_ids[tri_run]
-    labels = np.empty(n_tri, dtype=np.int32)
+    assert len(src) == len(face_id)
+    labels = np.full(len(src), strut_label, dtype=np.int32)
+    if base_id is not None:
+        labels[src == base_id] = base_label
     is_model = src == model_id
     labels[is_model] = model_labels[face_id[is_model]]
-    labels[~is_model] = other_label[~is_model]
     return labels
 
 
@@ -136,8 +322,6 @@ def unsupported_overhang_mm2(
         Where struts touch the model.
     """
     from scipy.spatial import cKDTree
-
-    from fabkit.fab.orient import CONTACT_MM, face_areas_normals, overhang_mask
 
     area, normals = face_areas_normals(vertices, faces)
     down = overhang_mask(normals[:, 2], overhang_deg) & (vertices[faces, 2].max(axis=1) > CONTACT_MM)
@@ -164,15 +348,23 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     Solid
         One manifold body, lowest point at z = 0. ``info`` holds
         ``orientation`` (``matrix`` and ``euler_deg``), ``base``,
-        ``supports`` (count), ``overhang_area_mm2`` (``before``/``after``),
-        ``contact_area_mm2``, ``extents_mm``, ``label_names``.
+        ``supports`` (count), ``supports_landing`` (counts by what they stand
+        on), ``overhang_area_mm2`` (``before``, ``after`` and ``unsupported``),
+        ``contact_area_mm2``, ``extents_mm``, ``volume_mm3``, ``label_names``.
+
+    Raises
+    ------
+    StageFailed
+        The input is not a closed manifold, or the result is not one body.
     """
-    from manifold3d import Manifold, OpType
+    from manifold3d import Manifold
 
     def say(text, frac=None):
         if progress is not None:
             progress.update(text, frac)
 
+    if options.supports not in ("auto", "none"):
+        raise ValueError(f"supports must be 'auto' or 'none', got {options.supports!r}")
     so = options.strut_options
     V0 = np.asarray(solid.vertices, np.float64)
     F = np.asarray(solid.faces, np.int64)
@@ -195,110 +387,73 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     plan = plan_base(options.base, model, options.base_options)
     model = model.translate((0.0, 0.0, plan.lift_mm))
     V = V + np.array([0.0, 0.0, plan.lift_mm])
-    parts = [model]
-    base_id = None
+    base_part, base_id = None, None
     if plan.part is not None:
         base_part = plan.part.as_original()
         base_id = int(base_part.original_id())
-        parts.append(base_part)
 
-    n_struts, dropped, n_landing = 0, 0, {"bed": 0, "base": 0, "model": 0}
-    tips = []
+    struts, dropped = [], 0
     if options.supports == "auto":
         say("finding support points")
-        rest = None if options.base == "pedestal" else plan.lift_mm
-        sp = support_points(V, F, so, rest)
-        dropped = sp.dropped
-        say(f"building {len(sp.points)} struts")
-        overlap = plan.info.get("overlap_mm", 0.0)
-        for p in sp.points:
-            start = (p[0], p[1], p[2] - 1e-3)
-            end = (p[0], p[1], -1.0)
-            hits = model.ray_cast(start, end)
-            z_model = max((h.position[2] for h in hits), default=-np.inf)
-            z_base = -np.inf
-            if plan.part is not None:
-                bh = plan.part.ray_cast(start, end)
-                if len(bh) % 2:  # the point is inside the base already
-                    continue
-                if bh:
-                    z_base = max(h.position[2] for h in bh)
-            if len(hits) % 2:  # inside the model (a touching fold): nothing to hold
-                continue
-            if z_model > max(z_base, 0.0):
-                if p[2] - z_model < so.min_gap_mm + so.tip_mm:
-                    continue
-                kind, z_bottom = "model", z_model
-            elif z_base > -np.inf:
-                kind, z_bottom = "base", z_base
-            else:
-                kind, z_bottom = "bed", 0.0
-            parts.append(strut_solid(p, z_bottom, kind, so, overlap_mm=overlap))
-            tips.append(p)
-            n_struts += 1
-            n_landing[kind] += 1
-    elif options.supports != "none":
-        raise ValueError(f"supports must be 'auto' or 'none', got {options.supports!r}")
+        struts, dropped = plan_struts(model, plan, V, F, options)
 
-    say(f"union of {len(parts)} solids")
-    united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
-    # Collapse the slivers the union leaves where struts cut faces (edges far
-    # below print resolution), so that no two vertices meet in float32.
-    united = united.simplify(CLEAN_MM)
-    status = united.status()
-    if status.name != "NoError":
-        raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status.name})")
+    overlap = plan.info.get("overlap_mm", 0.0)
+    segment = 360.0 / so.circular_segments
+    for attempt in range(UNION_ATTEMPTS):
+        say(f"union of the model, base and {len(struts)} struts")
+        united = _union(model, base_part, struts, options, overlap, phase_deg=segment * attempt / UNION_ATTEMPTS)
+        status = united.status()
+        if status.name != "NoError":
+            raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status.name})")
+        out = united.to_mesh64()
+        Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
+        Fout = np.asarray(out.tri_verts, np.int64).copy()
+        clash = float32_collisions(Vout)
+        if not len(clash):
+            kept = np.arange(len(Fout))
+            break
+        Vc, Fc, kept = collapse_tiny_edges(Vout, Fout)
+        if not len(float32_collisions(Vc)) and _is_manifold(Vc, Fc):
+            Vout, Fout = Vc, Fc
+            break
+    else:
+        raise StageFailed(
+            f"support: {len(clash)} vertices of the result coincide in float32 (as an STL stores them), "
+            f"e.g. at {np.round(Vout[clash[0]], 3).tolist()} mm; the STL would not be manifold",
+            hint="support.spacing_mm or support.orient (struts meeting the model differently)",
+        )
     bodies = len(united.decompose())
     if bodies != 1:
         raise StageFailed(
-            f"support: model, base and {n_struts} struts make {bodies} separate bodies, not one",
+            f"support: model, base and {len(struts)} struts make {bodies} separate bodies, not one",
             hint="support.base: plate (joins every piece resting on the bed) or support.supports: auto",
         )
 
-    out = united.to_mesh64()
-    Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
-    Fout = np.asarray(out.tri_verts, np.int64).copy()
-    n32 = len(np.unique(Vout.astype(np.float32), axis=0))
-    if n32 != len(Vout):
-        raise StageFailed(
-            f"support: {len(Vout) - n32} vertices of the result coincide in float32 (as an STL stores them); "
-            "the STL would not be manifold",
-            hint="support.spacing_mm or support.orient (struts meeting the model differently)",
-        )
     z_shift = Vout[:, 2].min()
     Vout[:, 2] -= z_shift
-
     base_label = n_lab
     strut_label = n_lab + (1 if base_id is not None else 0)
-    tri_src = np.repeat(
-        np.asarray(out.run_original_id, np.int64), np.diff(np.asarray(out.run_index, np.int64) // 3)
-    )
-    other = np.where(tri_src == (base_id if base_id is not None else -2), base_label, strut_label).astype(np.int32)
-    out_labels = _labels_from_runs(out, model_id, labels, other)
-    out_names = list(names)
-    if base_id is not None:
-        out_names.append("base")
-    if n_struts:
-        out_names.append("supports")
+    out_labels = _labels(out, model_id, labels, base_id, base_label, strut_label)[kept]
+    out_names = list(names) + (["base"] if base_id is not None else []) + (["supports"] if struts else [])
 
     after = figures(Vout, Fout, so.overhang_deg, floor_z=0.0)
-    tip_points = np.array(tips, dtype=np.float64).reshape(-1, 3) - np.array([0.0, 0.0, z_shift])
-    unsupported = unsupported_overhang_mm2(Vout, Fout, so.overhang_deg, tip_points, so.spacing_mm)
-    ext = Vout.max(axis=0) - Vout.min(axis=0)
+    tips = np.array([s.top for s in struts], dtype=np.float64).reshape(-1, 3) - np.array([0.0, 0.0, z_shift])
+    landing = {k: sum(s.bottom == k for s in struts) for k in ("bed", "base", "model")}
     info = {
-        **{k: v for k, v in solid.info.items() if k not in ("label_names",)},
+        **{k: v for k, v in solid.info.items() if k != "label_names"},
         "orientation": {"matrix": R.tolist(), "euler_deg": euler_deg_from_rotation(R)},
         "base": plan.info,
-        "supports": int(n_struts),
-        "supports_landing": n_landing,
+        "supports": len(struts),
+        "supports_landing": landing,
         "supports_dropped": int(dropped),
+        "union_attempts": attempt + 1,
         "overhang_area_mm2": {
             "before": before.overhang_area_mm2,
             "after": after.overhang_area_mm2,
-            "unsupported": unsupported,
+            "unsupported": unsupported_overhang_mm2(Vout, Fout, so.overhang_deg, tips, so.spacing_mm),
         },
         "contact_area_mm2": after.contact_area_mm2,
-        "extents_mm": [float(x) for x in ext],
+        "extents_mm": [float(x) for x in Vout.max(axis=0) - Vout.min(axis=0)],
         "volume_mm3": float(united.volume()),
         "label_names": out_names,
     }
