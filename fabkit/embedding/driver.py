@@ -165,10 +165,12 @@ def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
     r_src = float(np.mean(r[source]))
     sk = {-1.0: np.sinh, 0.0: lambda t: t, 1.0: np.sin}[curv]
     rho = sk(r_src) + (r - r_src)
-    # On a saddle of Gaussian curvature -curv at the centre (curvature -1: z = (x^2 - y^2) / 2), so the
-    # core need not buckle to fit its longer circles; a flat start would crumple at the mesh scale.
+    # About a centre vertex of a hyperbolic surface: on the saddle z = (x^2 - y^2) / 2 (Gaussian curvature
+    # -1 there), so the core need not buckle to fit its longer circles; flat, it crumples at the mesh scale.
+    # About a loop (an inner boundary, pins) the loop stays a flat circle.
     px, py = rho * np.cos(theta), rho * np.sin(theta)
-    x = np.column_stack([px, py, -curv * 0.5 * (px**2 - py**2) if curv < 0 else 0.5 * curv * (px**2 + py**2) * 0])
+    saddle = 0.5 * (px**2 - py**2) if (curv < 0 and len(source) == 1) else np.zeros(len(px))
+    x = np.column_stack([px, py, saddle])
     # Seeded noise, tiny: it only breaks the symmetry of exactly planar starts (curvature 0 and +1).
     h = float(np.median(mesh.rest[mesh.spring_kind == EDGE]))
     return x + rng.normal(0.0, 1e-3 * h, size=x.shape)
@@ -329,9 +331,18 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
     else:
         raise ValueError(f"unknown schedule {schedule!r}; expected auto, grow or none")
+    # The hinge trades a little length error for smoothness; where it keeps the
+    # residual above tolerance, soften it tenfold (up to three times) and polish.
+    softened = 0
+    while hinge is not None and results[-1].stop_reason == "stalled" and softened < 3 and time.monotonic() < deadline and budget["left"] > 0:
+        hinge = Hinge(hinge.faces, hinge.fa, hinge.fb, hinge.weight / 10, hinge.eps)
+        softened += 1
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
 
     final = results[-1]
-    return _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)
+    emb = _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)
+    emb.info["hinge_final"] = 0.0 if hinge is None else float(hinge.weight)
+    return emb
 
 
 def _update_gap(rep: dict, x: np.ndarray, options: EmbedOptions, h: float) -> None:

@@ -83,7 +83,7 @@ def _horn_height(y: np.ndarray, c: float) -> np.ndarray:
     return z
 
 
-def revolution(mesh: IntrinsicMesh, rng: np.random.Generator, noise: float = 0.05) -> np.ndarray:
+def revolution(mesh: IntrinsicMesh, rng: np.random.Generator, noise: float = 0.01) -> np.ndarray:
     """A surface of revolution that closes up the quotient surface's period.
 
     Falls back to :func:`poincare` when the mesh has no period.

@@ -1,0 +1,106 @@
+"""Analytic gradients of every embedding energy term against central finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fabkit.embedding import intrinsic, quality
+from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Springs, vertex_areas
+from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
+from fabkit.surfaces import disk, generate
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    return generate(disk.Section(radius=0.6, edge_length=0.15))
+
+
+def _config(mesh, seed=3):
+    """A crumpled configuration: the Poincaré disk, squeezed so far parts come close, plus noise."""
+    rng = np.random.default_rng(seed)
+    uv = mesh.uv * 1.5
+    x = np.column_stack([uv, 0.2 * np.sin(6 * uv[:, 0])])
+    return x + rng.normal(0, 0.02, x.shape)
+
+
+def _pair_distance(mesh):
+    return lambda a, b: intrinsic.distance(mesh.uv[a], mesh.uv[b], mesh.model, mesh.period)
+
+
+def _terms(mesh):
+    fa, fb = quality.interior_edges(mesh.faces)
+    pd = _pair_distance(mesh)
+    sides = np.column_stack([pd(mesh.faces[:, 1], mesh.faces[:, 2]), pd(mesh.faces[:, 2], mesh.faces[:, 0]), pd(mesh.faces[:, 0], mesh.faces[:, 1])])
+    return {
+        "springs": Springs(mesh.springs[:, 0], mesh.springs[:, 1], mesh.rest, 1.0 / mesh.rest**2),
+        "hinge": Hinge(mesh.faces, fa, fb, 0.3),
+        "hinge_regularised": Hinge(mesh.faces, fa, fb, 0.3, eps=0.01),
+        "gravity": Gravity(2.0 * vertex_areas(mesh.n_vertices, mesh.faces, sides, -1.0)),
+        "floor": Floor(z0=0.05, weight=7.0),
+        "repulsion_cutoff": CutoffRepulsion(0.12, 0.2, 1.0, pd),
+        "repulsion_coulomb": CoulombRepulsion(0.12, 0.2, 1.0, pd),
+    }
+
+
+@pytest.mark.parametrize(
+    "name", ["springs", "hinge", "hinge_regularised", "gravity", "floor", "repulsion_cutoff", "repulsion_coulomb"]
+)
+def test_gradient_matches_finite_differences(mesh, name):
+    term = _terms(mesh)[name]
+    x = _config(mesh)
+    e0, g = term.value_grad(x)
+    assert e0 != 0.0, "the configuration must exercise the term"
+    rng = np.random.default_rng(7)
+    eps = 1e-6
+    for _ in range(3):
+        d = rng.normal(size=x.shape)
+        fd = (term.value_grad(x + eps * d)[0] - term.value_grad(x - eps * d)[0]) / (2 * eps)
+        np.testing.assert_allclose(np.sum(g * d), fd, rtol=1e-5, atol=1e-8)
+    # and per coordinate for a few vertices
+    for i in rng.choice(len(x), 4, replace=False):
+        for c in range(3):
+            dx = np.zeros_like(x)
+            dx[i, c] = eps
+            fd = (term.value_grad(x + dx)[0] - term.value_grad(x - dx)[0]) / (2 * eps)
+            np.testing.assert_allclose(g[i, c], fd, rtol=1e-4, atol=1e-7)
+
+
+def test_sum_of_terms_is_the_sum(mesh):
+    terms = _terms(mesh)
+    x = _config(mesh)
+    total, grad = Energy(list(terms.values())).value_grad(x)
+    np.testing.assert_allclose(total, sum(t.value_grad(x)[0] for t in terms.values()))
+    np.testing.assert_allclose(grad, sum(t.value_grad(x)[1] for t in terms.values()))
+
+
+def test_springs_vanish_at_rest_lengths(mesh):
+    """A spring energy at the exact lengths is zero (use a flat Euclidean patch, which is exactly isometric)."""
+    flat = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.2))
+    x = np.column_stack([flat.uv, np.zeros(flat.n_vertices)])
+    e, g = Springs(flat.springs[:, 0], flat.springs[:, 1], flat.rest, np.ones(len(flat.rest))).value_grad(x)
+    assert e < 1e-20
+    assert np.abs(g).max() < 1e-9
+
+
+def test_vertex_areas_sum_to_exact_area():
+    for curvature, radius in ((-1, 1.5), (0, 1.0), (1, 1.0)):
+        m = generate(disk.Section(radius=radius, curvature=curvature, edge_length=0.1))
+        pd = _pair_distance(m)
+        f = m.faces
+        sides = np.column_stack([pd(f[:, 1], f[:, 2]), pd(f[:, 2], f[:, 0]), pd(f[:, 0], f[:, 1])])
+        exact = {-1: 2 * np.pi * (np.cosh(radius) - 1), 0: np.pi * radius**2, 1: 2 * np.pi * (1 - np.cos(radius))}[curvature]
+        # geodesic triangles inscribed in the disk fall short of it by the thin boundary segments
+        np.testing.assert_allclose(vertex_areas(m.n_vertices, f, sides, float(curvature)).sum(), exact, rtol=0.01)
+
+
+def test_cutoff_repulsion_is_zero_beyond_cutoff_and_skips_near_pairs(mesh):
+    pd = _pair_distance(mesh)
+    x = np.column_stack([mesh.uv * 10, np.zeros(mesh.n_vertices)])  # everything far apart in R^3
+    rep = CutoffRepulsion(0.1, 0.3, 1.0, pd)
+    assert rep.value_grad(x)[0] == 0.0
+    # squash everything to a point: only pairs at least `exclusion` apart on the surface repel
+    y = x * 1e-6
+    pairs = rep.pairs(y)
+    assert len(pairs) > 0
+    assert np.all(pd(pairs[:, 0], pairs[:, 1]) >= 0.3)

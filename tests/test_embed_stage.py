@@ -1,0 +1,81 @@
+"""The embed stage's glue: section, params (the cache key) and run."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from fabkit.artifact import from_bytes, to_bytes
+from fabkit.errors import StageFailed
+from fabkit.mesh import Embedding
+from fabkit.progress import Progress
+from fabkit.stages import embed as stage
+from fabkit.surfaces import disk, generate
+
+
+def _recipe(**thicken):
+    return SimpleNamespace(embed=stage.Section(), thicken=SimpleNamespace(**{"size_mm": None, "scale_mm": None, "thickness_mm": 1.6, **thicken}))
+
+
+def test_section_defaults_and_strictness():
+    s = stage.Section()
+    assert s.solver == "default" and s.bending == 0.01 and s.tolerance.rms == 1e-3 and s.tolerance.max == 2e-2
+    assert s.clearance_mm == 0.4 and s.gap_mm == 2.4 and s.gravity == 0 and s.floor is None
+    with pytest.raises(ValidationError):
+        stage.Section(solver="newton_raphson")
+    with pytest.raises(ValidationError):
+        stage.Section(bending="0.01")
+    with pytest.raises(ValidationError):
+        stage.Section(pins=["middle"])
+    assert stage.Section(pins=["boundary_inner", 3]).pins == ["boundary_inner", 3]
+
+
+def test_params_carry_the_print_but_not_the_wall_thickness():
+    p16 = stage.params(_recipe(thickness_mm=1.6, size_mm=120.0))
+    p20 = stage.params(_recipe(thickness_mm=2.0, size_mm=120.0))
+    assert "thickness_mm" not in p16
+    assert p16 == p20  # 1.6 + 0.4 and 2.0 + 0.4 both within gap_mm 2.4
+    assert p16["gap_mm_effective"] == 2.4 and p16["size_mm"] == 120.0 and p16["scale_mm"] is None
+    p30 = stage.params(_recipe(thickness_mm=3.0))
+    assert p30["gap_mm_effective"] == pytest.approx(3.4)
+
+
+class _Recorder(Progress):
+    def __init__(self):
+        self.lines = []
+
+    def update(self, text, fraction=None):
+        self.lines.append((text, fraction))
+
+
+def test_run_returns_an_embedding_artifact_with_its_figures():
+    mesh = generate(disk.Section(radius=1.2, edge_length=0.15))
+    params = stage.params(_recipe(scale_mm=20.0))
+    rec = _Recorder()
+    art = stage.run(params, {"surface": mesh.to_artifact()}, rec)
+    emb = Embedding.from_artifact(from_bytes(to_bytes(art)))
+    assert emb.positions.shape == (mesh.n_vertices, 3)
+    assert emb.residual.shape == (len(mesh.springs),)
+    info = emb.info
+    for key in ("residual_rms", "residual_max", "seconds", "iterations", "stop_reason", "min_clearance_mm", "dihedral_p99_deg", "solver"):
+        assert key in info, key
+    assert info["residual_rms"] <= 1e-3 and info["residual_max"] <= 2e-2 and info["stop_reason"] == "converged"
+    # gap 2.4 mm at 20 mm per unit is 0.12 units; the clearance report is in mm at that scale
+    assert info["gap"] == pytest.approx(max(0.12, np.median(mesh.rest[mesh.spring_kind == 0])))
+    assert info["min_clearance_mm"] == pytest.approx(info["min_clearance"] * 20.0)
+    assert any(t.startswith("iter ") for t, _ in rec.lines) or info["iterations"] < 5
+    # deterministic: the same params give the same bytes
+    again = stage.run(params, {"surface": mesh.to_artifact()}, Progress())
+    assert np.array_equal(again.arrays["positions"], art.arrays["positions"])
+
+
+def test_run_refuses_an_unusable_result():
+    mesh = generate(disk.Section(radius=2.0, edge_length=0.15))
+    params = stage.params(_recipe())
+    params["max_iterations"] = 2
+    with pytest.raises(StageFailed) as err:
+        stage.run(params, {"surface": mesh.to_artifact()}, Progress())
+    assert "embed." in err.value.hint
