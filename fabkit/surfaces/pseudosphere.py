@@ -9,8 +9,8 @@ is repeated), and springs across it are measured with one end moved by 2π
 (``period: {"type": "translation_x", "value": 2π}``). Area ``2π(1/y_min − 1/y_max)``.
 
 When the band crosses the rim (``y_min < 1 < y_max``) the horocycle ``y = 1``
-is a row, and faces are labelled ``tractricoid (y>=1)`` (0) and ``past the
-rim (y<1)`` (1).
+is a row (unless it lies within 0.8 row spacings of a boundary), and faces
+are labelled ``tractricoid (y>=1)`` (0) and ``past the rim (y<1)`` (1).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def exact_area(section: Section) -> float:
 def generate(section: Section):
     from fabkit.errors import StageFailed
     from fabkit.surfaces._common import finish, require_curvature, resolved_edge
-    from fabkit.surfaces._rows import closed_row_params, mesh_closed_rows, row_counts, row_positions
+    from fabkit.surfaces._rows import SQRT3_2, closed_row_params, mesh_closed_rows, row_counts, row_positions
 
     require_curvature(section, KIND, (-1,))
     e = resolved_edge(section, DEFAULT_EDGE)
@@ -67,7 +67,9 @@ def generate(section: Section):
         return _quads(section, e)
     a, b = section.y_min, section.y_max
     past_rim = a < 1.0 < b
-    breaks = [np.log(a), 0.0, np.log(b)] if past_rim else [np.log(a), np.log(b)]
+    # the rim is a row unless it lies within 0.8 of a row of a boundary (that would make slivers)
+    rim_row = past_rim and min(-np.log(a), np.log(b)) >= 0.8 * SQRT3_2 * e
+    breaks = [np.log(a), 0.0, np.log(b)] if rim_row else [np.log(a), np.log(b)]
     heights = np.exp(row_positions(breaks, e))
     heights[0], heights[-1] = a, b
     counts = row_counts(PERIOD_X / heights, e, minimum=6, stagger=False)
@@ -76,8 +78,9 @@ def generate(section: Section):
     z = PERIOD_X * np.concatenate(params) + 1j * heights[row_of_vertex]
     labels, names = None, None
     if past_rim:
-        # the rim y = 1 is a row: faces below it lie past Beltrami's rim
-        labels = (heights[row_of_vertex][faces].min(axis=1) < 1.0 - 1e-12).astype(np.int32)
+        # the rim y = 1 is a row: faces below it lie past Beltrami's rim (else: the mean height decides)
+        y = heights[row_of_vertex][faces]
+        labels = ((y.min(axis=1) < 1.0 - 1e-12) if rim_row else (y.mean(axis=1) < 1.0)).astype(np.int32)
         names = ["tractricoid (y>=1)", "past the rim (y<1)"]
     return finish(
         z,
