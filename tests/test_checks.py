@@ -222,3 +222,24 @@ def test_island_regions_in_holes_and_among_many():
     out = unsupported_regions(layer, below)
     assert len(out) == 1
     np.testing.assert_allclose(out[0].bounds(), posts[137].bounds(), atol=1e-9)
+
+
+def test_region_layers_count_every_post_in_every_layer():
+    import manifold3d as m3
+
+    from fabkit.report.check_material import REGION_OVERHEAD_S
+
+    posts = [m3.Manifold.cylinder(20.0, 0.5, 0.5, 16).translate((4.0 * i, 4.0 * j, 0.0)) for i in range(5) for j in range(5)]
+    man = m3.Manifold.batch_boolean(posts + [m3.Manifold.cylinder(5.0, 3.0, 3.0, 32).translate((40.0, 0.0, 0.0))], m3.OpType.Add)
+    mesh = man.to_mesh()
+    pm = PrintMesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+    checks, run = statuses(pm.vertices, pm.faces)
+    assert checks["islands"]["region_layers"] == 25 * 100 + 25  # 25 posts x 100 layers, the stub x 25 layers
+    one, _ = statuses(*S.cylinder(10.0, 20.0))
+    assert one["islands"]["region_layers"] == 100
+    est = checks["material"]["estimate"]
+    assert est["region_layers"] == 2525
+    from fabkit.report.check_material import estimate_print
+
+    plain = estimate_print(est["volume_mm3"], pm.face_areas.sum(), 20.0, FDM, PLA)
+    np.testing.assert_allclose(est["time_s"] - plain["time_s"], (2525 - 100) * REGION_OVERHEAD_S)

@@ -35,6 +35,12 @@ def _centroid(cs) -> np.ndarray:
     return acc / total
 
 
+def _count_regions(cs) -> int:
+    """Connected regions of a layer (a contour with its holes is one)."""
+    n = cs.num_contour()
+    return n if n <= 1 else len(cs.decompose())
+
+
 def _boxes(parts) -> np.ndarray:
     """(k, 4) float64: xmin, ymin, xmax, ymax of each CrossSection."""
     return np.array([p.bounds() for p in parts], dtype=np.float64).reshape(-1, 4)
@@ -87,7 +93,9 @@ def unsupported_regions(layer, below) -> list:
     return [r for r, h in zip(regions, held) if not h]
 
 
-def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS) -> tuple[list[dict], float]:
+def find_islands(
+    manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS
+) -> tuple[list[dict], float, int]:
     """Regions of each layer with no overlap with the layer below.
 
     Parameters
@@ -106,6 +114,9 @@ def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_laye
         ``x_mm``, ``y_mm`` (region centroid), ``area_mm2``.
     step_mm : float
         The slicing step used.
+    region_layers : int
+        Connected regions summed over the layers (scaled to every layer when
+        the step is coarser): the print-time estimate's travel count.
     """
     height = z_max - z_min
     n = max(int(np.floor(height / layer_mm)), 1)
@@ -114,11 +125,13 @@ def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_laye
     islands: list[dict] = []
     prev = None
     k = 0
+    regions = 0
     while True:
         z = z_min + (k + 0.5) * step
         if z >= z_max:
             break
         cs = manifold.slice(z)
+        regions += _count_regions(cs)
         if prev is not None and not cs.is_empty():
             for region in unsupported_regions(cs, prev):
                 c = _centroid(region)
@@ -127,7 +140,7 @@ def find_islands(manifold, layer_mm: float, z_min: float, z_max: float, max_laye
                 )
         prev = cs
         k += 1
-    return islands, step
+    return islands, step, regions * stride
 
 
 def check_islands(pm: PrintMesh, printer: dict) -> Finding:
@@ -136,10 +149,10 @@ def check_islands(pm: PrintMesh, printer: dict) -> Finding:
         return not_checked("islands", "the mesh is not a closed solid (see the solid check)", "count")
     layer = printer["layer_mm"]
     lo, hi = pm.bounds
-    islands, step = find_islands(pm.manifold, layer, float(lo[2]), float(hi[2]))
-    marks = {"islands": islands}
+    islands, step, region_layers = find_islands(pm.manifold, layer, float(lo[2]), float(hi[2]))
+    marks = {"islands": islands, "region_layers": region_layers}
     coarse = f" (sliced every {step:.2f} mm)" if step > layer * 1.0001 else ""
-    extra = dict(islands=islands[:50], step_mm=step)
+    extra = dict(islands=islands[:50], step_mm=step, region_layers=region_layers)
     if not islands:
         msg = f"every layer of {layer:.2f} mm rests on the layer below{coarse}"
         return Finding(make_entry("islands", "pass", 0, 0, "count", msg, **extra), marks)

@@ -1,15 +1,18 @@
 """Material and print time: fabkit's own estimate, and PrusaSlicer's figures when asked.
 
-The estimate (:func:`estimate_print`) is a small model, calibrated against
-PrusaSlicer 2.5's defaults (3 perimeters, 3 top/bottom layers, 20 % infill)
-on a cube, a tube, a slab and a cylinder, where it lands within 15 % of the
-slicer's time and 20 % of its filament:
+The estimate (:func:`estimate_print`) is a small model, fitted to PrusaSlicer
+2.5's own estimates with its default settings (3 perimeters, 3 top/bottom
+layers, 20 % infill, 0.2 mm layers) on eight prints: a cube, a tube, a slab,
+a cylinder, a dome shell, 25 and 100 thin posts, and a hyperbolic disk on 112
+struts. It lands within 16 % of the slicer's time on seven of them (100
+posts: 40 % under) and within 20 % of its filament:
 
 * FDM: the extruded volume is a shell of depth ``3 x 1.125 x nozzle`` (three
   perimeters) under the whole surface, capped at the solid volume, plus 20 %
-  of the rest; time = extruded volume / (50 mm/s x 1.125 nozzle x layer) +
-  2 s per layer (travel, layer change); filament length = extruded volume /
-  filament cross-section.
+  of the rest; time = extruded volume / (50 mm/s x 1.125 nozzle x layer)
+  + 2 s per layer (layer change) + 0.3 s per region per layer (travel,
+  retraction, slow small perimeters: a layer through 100 struts costs 30 s);
+  filament length = extruded volume / filament cross-section.
 * Resin: the solid volume cures (no infill); time = 8 s per layer
   (2.5 s exposure, 5.5 s peel and settle).
 
@@ -37,12 +40,15 @@ EXTRUSION_WIDTH_PER_NOZZLE = 1.125
 INFILL = 0.20
 SPEED_MM_S = 50.0
 LAYER_OVERHEAD_S = 2.0
+REGION_OVERHEAD_S = 0.3
 RESIN_LAYER_S = 8.0
 
 SLICER_TIMEOUT_S = 600
 
 
-def estimate_print(volume_mm3: float, area_mm2: float, height_mm: float, printer: dict, material: dict) -> dict:
+def estimate_print(
+    volume_mm3: float, area_mm2: float, height_mm: float, printer: dict, material: dict, region_layers: int | None = None
+) -> dict:
     """fabkit's estimate of material and print time.
 
     Parameters
@@ -54,12 +60,16 @@ def estimate_print(volume_mm3: float, area_mm2: float, height_mm: float, printer
     height_mm : float, mm
     printer, material : dict
         As from :func:`fabkit.report.limits.resolve_printer` / ``resolve_material``.
+    region_layers : int, optional
+        Connected regions summed over all layers (the island check counts
+        them); one per layer when not given.
 
     Returns
     -------
     dict
         ``volume_mm3``, ``printed_mm3`` (what is deposited or cured),
-        ``mass_g``, ``filament_m`` (None for resin), ``layers``, ``time_s``.
+        ``mass_g``, ``filament_m`` (None for resin), ``layers``,
+        ``region_layers``, ``time_s``.
     """
     layers = int(np.ceil(height_mm / printer["layer_mm"])) if height_mm > 0 else 0
     if printer["profile"] == "resin":
@@ -70,7 +80,8 @@ def estimate_print(volume_mm3: float, area_mm2: float, height_mm: float, printer
         shell = min(volume_mm3, area_mm2 * PERIMETERS * width)
         printed = shell + INFILL * max(0.0, volume_mm3 - shell)
         flow = SPEED_MM_S * width * printer["layer_mm"]  # mm^3/s
-        time_s = printed / flow + layers * LAYER_OVERHEAD_S
+        regions = layers if region_layers is None else max(int(region_layers), layers)
+        time_s = printed / flow + layers * LAYER_OVERHEAD_S + regions * REGION_OVERHEAD_S
     d = material.get("filament_mm")
     filament_m = printed / (np.pi * (d / 2) ** 2) / 1000.0 if d else None
     return {
@@ -79,6 +90,7 @@ def estimate_print(volume_mm3: float, area_mm2: float, height_mm: float, printer
         "mass_g": float(printed / 1000.0 * material["density_g_cm3"]),
         "filament_m": None if filament_m is None else float(filament_m),
         "layers": layers,
+        "region_layers": region_layers,
         "time_s": float(time_s),
     }
 
@@ -160,11 +172,16 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
     return {"ok": True, **figures}
 
 
-def check_material(pm: PrintMesh, printer: dict, material: dict) -> Finding:
+def _estimate(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None) -> dict:
+    height = float(pm.bounds[1, 2] - pm.bounds[0, 2])
+    return estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), height, printer, material, region_layers)
+
+
+def check_material(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
     """Volume, mass, filament and time (fabkit's estimate); passes (a figure, not a limit) for a closed solid."""
     if not pm.is_closed or pm.signed_volume <= 0:
         return not_checked("material", "the mesh is not a closed solid, so it has no volume (see the solid check)", "g")
-    est = estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), float(pm.bounds[1, 2] - pm.bounds[0, 2]), printer, material)
+    est = _estimate(pm, printer, material, region_layers)
     fil = f", {est['filament_m']:.2f} m of {material['filament_mm']:g} mm filament" if est["filament_m"] is not None else ""
     msg = (
         f"volume {est['volume_mm3'] / 1000:.2f} cm^3, {est['mass_g']:.1f} g {material['name'].upper()} printed{fil}, "
@@ -173,14 +190,14 @@ def check_material(pm: PrintMesh, printer: dict, material: dict) -> Finding:
     return Finding(make_entry("material", "pass", est["mass_g"], None, "g", msg, estimate=est))
 
 
-def check_slicer(pm: PrintMesh, printer: dict, material: dict) -> Finding:
+def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
     """PrusaSlicer's own time and filament; fails when it refuses the model (FDM profiles only)."""
     if printer["profile"] != "fdm":
         return not_checked("slicer", f"the PrusaSlicer comparison slices FDM prints; the profile is {printer['profile']!r}", "s")
     res = slice_with_prusaslicer(pm, printer, material)
     if not res["ok"]:
         return Finding(make_entry("slicer", "fail", None, None, "s", f"prusa-slicer refused the model: {res['error']}", slicer=res))
-    est = estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), float(pm.bounds[1, 2] - pm.bounds[0, 2]), printer, material)
+    est = _estimate(pm, printer, material, region_layers)
     parts = []
     if "time_s" in res:
         parts.append(f"{fmt_duration(res['time_s'])} (fabkit estimate {fmt_duration(est['time_s'])})")

@@ -32,7 +32,7 @@ MESH_CHECKS: dict[str, Callable[[PrintMesh, dict], Finding]] = {
 }
 
 #: Slicers the material check can ask for their own figures.
-SLICERS: dict[str, Callable[[PrintMesh, dict, dict], Finding]] = {"prusaslicer": check_slicer}
+SLICERS: dict[str, Callable[..., Finding]] = {"prusaslicer": check_slicer}
 
 
 @dataclass
@@ -82,11 +82,12 @@ def run_checks(
             found.entry["message"] += "; switch supports on in the slicer (support.supports is 'none')"
         checks.append(found.entry)
         marks.update(found.marks)
-    checks.append(check_material(pm, printer, material).entry)
+    region_layers = marks.get("region_layers")
+    checks.append(check_material(pm, printer, material, region_layers).entry)
     if slicer != "none":
         if slicer not in SLICERS:
             raise ValueError(f"unknown slicer {slicer!r}; expected 'none' or one of {sorted(SLICERS)}")
         if progress is not None:
             progress.update(f"slicing with {slicer}", fraction=len(steps) / (len(steps) + 1))
-        checks.append(SLICERS[slicer](pm, printer, material).entry)
+        checks.append(SLICERS[slicer](pm, printer, material, region_layers).entry)
     return CheckRun(checks=checks, marks=marks)
