@@ -48,12 +48,14 @@ def test_known_prints_fail_exactly_what_they_should(tmp_path, name):
         assert c["message"]
 
 
-def test_ascii_stl_and_obj_read_the_same(tmp_path):
+@pytest.mark.parametrize("name", ["box.obj", "box.3mf", "box.ply"])
+def test_ascii_stl_obj_3mf_and_ply_read_the_same(tmp_path, name):
     a = check_file(write(tmp_path, "box.stl", S.box(), ascii=True))
-    b = check_file(write(tmp_path, "box.obj", S.box()))
+    b = check_file(write(tmp_path, name, S.box()))
     assert a["ok"] and b["ok"]
     assert a["mesh"]["faces"] == b["mesh"]["faces"] == 12
     np.testing.assert_allclose(a["mesh"]["bounds_mm"], [[0, 0, 0], [20, 20, 20]])
+    np.testing.assert_allclose(b["mesh"]["bounds_mm"], a["mesh"]["bounds_mm"])
 
 
 @pytest.mark.parametrize(
@@ -104,3 +106,10 @@ def test_prusaslicer_figures_beside_the_estimate(tmp_path):
     np.testing.assert_allclose(est["time_s"], sl["slicer"]["time_s"], rtol=0.3)
     np.testing.assert_allclose(est["filament_m"], sl["slicer"]["filament_mm"] / 1000, rtol=0.3)
     np.testing.assert_allclose(sl["slicer"]["filament_g"], sl["slicer"]["filament_cm3"] * 1.24, rtol=0.02)
+
+
+def test_a_model_in_metres_gets_a_units_hint(tmp_path):
+    v, f = S.box((0.02, 0.02, 0.02))  # a 20 mm box written in metres
+    report = check_file(write(tmp_path, "metres.stl", (v, f)))
+    fit = {c["name"]: c for c in report["checks"]}["fit"]
+    assert fit["status"] == "warn" and "metres or inches" in fit["message"]

@@ -16,7 +16,11 @@ from fabkit.report.result import Finding, make_entry, not_checked
 
 
 def check_fit(pm: PrintMesh, printer: dict) -> Finding:
-    """Extents within the bed, lowest point at z = 0 (within ``BED_Z_TOL_MM``)."""
+    """Extents within the bed, lowest point at z = 0 (within ``BED_Z_TOL_MM``).
+
+    A part whose largest extent is under ``SMALL_PART_MM`` warns: its file
+    is probably in metres or inches.
+    """
     lo, hi = pm.bounds
     ext = hi - lo
     bed = np.asarray(printer["bed_mm"], dtype=np.float64)
@@ -24,7 +28,7 @@ def check_fit(pm: PrintMesh, printer: dict) -> Finding:
     fits_z = bool(ext[2] <= bed[2])
     turned = fits_xy and not bool(np.all(ext[:2] <= bed[:2]))
     zmin = float(lo[2])
-    size = f"{ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} mm"
+    size = " x ".join(f"{e:.1f}" if e >= 0.1 else f"{e:.3g}" for e in ext) + " mm"
     bed_s = f"{bed[0]:.0f} x {bed[1]:.0f} x {bed[2]:.0f} mm"
     problems = []
     if not fits_xy:
@@ -39,7 +43,11 @@ def check_fit(pm: PrintMesh, printer: dict) -> Finding:
     if problems:
         return Finding(make_entry("fit", "fail", ext, bed, "mm", f"{size}: " + "; ".join(problems), **extra))
     note = " (turned 90 deg on the bed)" if turned else ""
-    return Finding(make_entry("fit", "pass", ext, bed, "mm", f"{size} fits the bed {bed_s}{note}, standing on z = 0", **extra))
+    msg = f"{size} fits the bed {bed_s}{note}, standing on z = 0"
+    if float(ext.max()) < L.SMALL_PART_MM:
+        msg = f"{size} is tiny: is the file in metres or inches? (STL has no unit; fabkit reads mm); " + msg
+        return Finding(make_entry("fit", "warn", ext, bed, "mm", msg, **extra))
+    return Finding(make_entry("fit", "pass", ext, bed, "mm", msg, **extra))
 
 
 def centre_of_mass(pm: PrintMesh) -> np.ndarray:

@@ -17,6 +17,9 @@ from fabkit.errors import RecipeError
 #: |min z| above this (mm) means the print does not stand on the bed.
 BED_Z_TOL_MM = 1e-3
 
+#: A part smaller than this (mm, largest extent) warns: its file is probably in metres or inches.
+SMALL_PART_MM = 3.0
+
 #: Faces whose vertices all lie within this fraction of a layer above the
 #: lowest point rest on the bed (the first layer prints them).
 CONTACT_LAYER_FRACTION = 0.5
