@@ -18,7 +18,7 @@ from typing import Annotated, Union
 import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field, TypeAdapter
 
-from fabkit.surfaces import kind_module, section_types
+from fabkit.surfaces import generate, kind_module, section_types
 
 VERSION = 1
 
@@ -49,10 +49,6 @@ def run(params: dict, inputs: dict, progress):
     # JSON keeps strict mode happy with lists and ints-for-floats.
     section = _ADAPTER.validate_json(json.dumps(keys))
     progress.update(f"meshing {section.kind}")
-    mod = kind_module(section.kind)
-    if "_base_dir" in params:
-        mesh = mod.generate(section, params["_base_dir"])
-    else:
-        mesh = mod.generate(section)
+    mesh = generate(section, base_dir=params.get("_base_dir"))
     progress.update(f"meshed {section.kind}: {len(mesh.faces)} faces")
     return mesh.to_artifact()

@@ -63,16 +63,26 @@ def _default_edge(section) -> float:
     return float(getattr(mod, "DEFAULT_EDGE"))
 
 
-def estimate_faces(section) -> int:
+def _with_base_dir(fn, section, base_dir):
+    """Call ``fn(section)``, passing ``base_dir`` too when ``fn`` takes it (kinds that read files)."""
+    import inspect
+
+    if base_dir is not None and "base_dir" in inspect.signature(fn).parameters:
+        return fn(section, base_dir=base_dir)
+    return fn(section)
+
+
+def estimate_faces(section, base_dir=None) -> int:
     """Faces the section's mesh will have, about: area / area of an equilateral triangle of the edge length
     (for ``mesh: quad``, two faces per square of side the edge length).
 
     For kinds without a closed-form area (a user mesh) the module may provide
-    its own ``estimate_faces(section)``, which is used instead.
+    its own ``estimate_faces(section[, base_dir])``, which is used instead;
+    ``base_dir`` is the folder relative file paths are read from.
     """
     mod = kind_module(section.kind)
     if hasattr(mod, "estimate_faces"):
-        return int(mod.estimate_faces(section))
+        return int(_with_base_dir(mod.estimate_faces, section, base_dir))
     from fabkit.hyperbolic import equilateral_triangle_area
 
     curvature = getattr(section, "curvature", -1)
@@ -83,6 +93,9 @@ def estimate_faces(section) -> int:
     return int(round(mod.exact_area(section) / tri))
 
 
-def generate(section):
-    """Mesh the section: the :class:`~fabkit.mesh.IntrinsicMesh` of its kind."""
-    return kind_module(section.kind).generate(section)
+def generate(section, base_dir=None):
+    """Mesh the section: the :class:`~fabkit.mesh.IntrinsicMesh` of its kind.
+
+    ``base_dir``: the folder relative file paths are read from (kinds that read files).
+    """
+    return _with_base_dir(kind_module(section.kind).generate, section, base_dir)
