@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 from typing import Annotated, Union
 
-import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field, TypeAdapter
 
 from fabkit.surfaces import generate, kind_module, section_types
