@@ -71,7 +71,7 @@ def check_file(
     *,
     printer: dict | None = None,
     profile: str = "fdm",
-    material: str = "pla",
+    material: str | None = None,
     slicer: str = "none",
     renders: bool = False,
 ) -> dict[str, Any]:
@@ -85,8 +85,8 @@ def check_file(
         Overrides of the profile (``bed_mm``, ``nozzle_mm``, ``layer_mm``,
         ``min_wall_mm``, ``overhang_deg``).
     profile : {"fdm", "resin"}
-    material : str
-        A key of :data:`fabkit.constants.MATERIALS`.
+    material : str, optional
+        A key of :data:`fabkit.constants.MATERIALS`; default PLA for ``fdm``, resin for ``resin``.
     slicer : {"none", "prusaslicer"}
         Also slice with PrusaSlicer and report its time and filament.
     renders : bool
@@ -112,7 +112,7 @@ def check_file(
     from fabkit.report.meshdata import PrintMesh
 
     limits = resolve_printer(profile, printer, source="--printer")
-    mat = resolve_material(material, source="--material")
+    mat = resolve_material(material, source="--material", profile=profile)
     vertices, faces = load_mesh(path)
     pm = PrintMesh(vertices, faces, name=Path(path).name)
     run = run_checks(pm, limits, mat, slicer=slicer)

@@ -87,7 +87,7 @@ def test_printer_overrides_reach_the_checks(tmp_path):
 
 def test_resin_profile_uses_resin_layers(tmp_path):
     path = write(tmp_path, "box.stl", S.box((10.0, 10.0, 10.0)))
-    report = check_file(path, profile="resin", material="resin")
+    report = check_file(path, profile="resin")  # resin is the resin profile's default material
     mat = {c["name"]: c for c in report["checks"]}["material"]
     assert mat["estimate"]["layers"] == 200  # 10 mm / 0.05 mm
     assert mat["estimate"]["filament_m"] is None

@@ -168,3 +168,14 @@ def test_summary_rows_and_table(mushroom_report):
     console.print(summary_table(mushroom_report))
     text = console.export_text()
     assert "not printable" in text and "overhang" in text and "fail" in text
+
+
+def test_values_read_as_people_write_them():
+    from fabkit.report.summary import fmt_value
+
+    assert fmt_value(1, "bodies") == "1"
+    assert fmt_value(656.24, "mm^2") == "656 mm^2"
+    assert fmt_value([30.0, 30.0, 25.0], "mm") == "30 x 30 x 25 mm"
+    assert fmt_value(3725.0, "s") == "1 h 02 min"
+    assert fmt_value(0.00123, "relative") == "0.123 %"
+    assert fmt_value(None, "mm") == "-"

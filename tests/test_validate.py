@@ -69,7 +69,7 @@ def test_section_defaults_and_strictness():
     p = stage.Section().model_dump(mode="json")
     assert p == {
         "printer": {"profile": "fdm", "bed_mm": None, "nozzle_mm": None, "layer_mm": None, "min_wall_mm": None, "overhang_deg": None},
-        "material": "pla",
+        "material": None,
         "slicer": "none",
         "renders": True,
     }
@@ -114,6 +114,9 @@ def test_printer_overrides_reach_the_limits():
     by = {c["name"]: c for c in art.info["checks"]}
     assert by["thickness"]["status"] == "pass" and by["thickness"]["limit"] == 0.5
     assert art.info["printer"]["nozzle_mm"] == 0.25 and art.info["printer"]["overhang_deg"] == 45.0
+    assert art.info["material"]["name"] == "pla"
+    art = stage.run(params(printer={"profile": "resin"}, renders=False), ins, NullProgress())
+    assert art.info["material"]["name"] == "resin" and art.info["printer"]["layer_mm"] == 0.05
     assert art.arrays == {}
     art = stage.run(params(renders=False), ins, NullProgress())
     assert {c["name"]: c for c in art.info["checks"]}["thickness"]["status"] == "fail"

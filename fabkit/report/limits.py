@@ -95,9 +95,16 @@ def resolve_printer(profile: str = "fdm", overrides: dict | None = None, source:
     return out
 
 
-def resolve_material(name: str = "pla", source: str = "validate.material") -> dict[str, Any]:
-    """The material's figures: ``name``, ``density_g_cm3``, ``filament_mm`` (None for resin)."""
-    key = name.lower()
+#: The material assumed for each printer profile when none is named.
+DEFAULT_MATERIAL = {"fdm": "pla", "resin": "resin"}
+
+
+def resolve_material(name: str | None = "pla", source: str = "validate.material", profile: str = "fdm") -> dict[str, Any]:
+    """The material's figures: ``name``, ``density_g_cm3``, ``filament_mm`` (None for resin).
+
+    ``name`` None takes the profile's :data:`DEFAULT_MATERIAL`.
+    """
+    key = (name if name is not None else DEFAULT_MATERIAL.get(profile, "pla")).lower()
     if key not in MATERIALS:
-        raise RecipeError(source, None, f"unknown material {name!r}; expected one of {sorted(MATERIALS)}")
+        raise RecipeError(source, None, f"unknown material {key!r}; expected one of {sorted(MATERIALS)}")
     return {"name": key, **MATERIALS[key]}

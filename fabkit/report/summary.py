@@ -12,19 +12,29 @@ from typing import Any
 STYLE = {"pass": "green", "warn": "yellow", "fail": "bold red"}
 
 
+#: Units printed after a value; other units (``count``, ``bodies``, ...) are plain counts.
+_SHOWN_UNITS = ("mm", "mm^2", "mm^3", "g", "deg")
+
+
 def fmt_value(value: Any, unit: str = "") -> str:
-    """A check's value for people: numbers with 3 significant digits, lists joined by x, the unit after."""
+    """A check's value for people: 3 significant digits, lists joined by x, durations in h/min, ratios in %."""
     if value is None:
         return "-"
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, (list, tuple)):
-        return " x ".join(fmt_value(v) for v in value) + (f" {unit}" if unit else "")
+        return " x ".join(fmt_value(v) for v in value) + (f" {unit}" if unit in _SHOWN_UNITS else "")
+    if unit == "s" and isinstance(value, (int, float)):
+        from fabkit.report.check_material import fmt_duration
+
+        return fmt_duration(float(value))
+    if unit == "relative" and isinstance(value, (int, float)):
+        return f"{100 * value:.3g} %"
     if isinstance(value, float):
         text = f"{value:.3g}" if abs(value) < 1e4 else f"{value:.0f}"
     else:
         text = str(value)
-    return f"{text} {unit}".strip() if unit and unit not in ("count", "problems") else text
+    return f"{text} {unit}" if unit in _SHOWN_UNITS else text
 
 
 def verdict(report: dict) -> str:

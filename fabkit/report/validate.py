@@ -79,7 +79,7 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     in_slicer = bool(p.pop("supports_in_slicer", False))
     section = Section(**p)
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
-    material = resolve_material(section.material)
+    material = resolve_material(section.material, profile=section.printer.profile)
     final = Solid.from_artifact(inputs["support"])
     pm = print_mesh(final)
     pm.anchor_reach_mm = float(reach) if reach else 0.0

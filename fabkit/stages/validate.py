@@ -44,7 +44,9 @@ class Section(SectionModel):
     """The ``validate`` section of a recipe."""
 
     printer: Printer = Field(default_factory=Printer, description="printer profile and overrides of its limits")
-    material: MaterialName = Field("pla", description="material for mass and filament figures (density in g/cm^3)")
+    material: Optional[MaterialName] = Field(
+        None, description="material for mass and filament figures (density in g/cm^3); default 'pla' for fdm, 'resin' for resin"
+    )
     slicer: Literal["none", "prusaslicer"] = Field(
         "none", description="also slice with PrusaSlicer (on PATH) and report its time and filament beside fabkit's estimate"
     )
