@@ -43,7 +43,8 @@ class IntrinsicMesh:
         Triangles, counter-clockwise in the model's (u, v) orientation.
     springs : (k, 2) int64
         Vertex pairs joined by a spring; every mesh edge appears exactly once
-        with kind EDGE.
+        with kind EDGE (for quad meshes, the quad sides; the diagonal each
+        quad is split along is a SHEAR spring).
     rest : (k,) float64, hyperbolic units
         Exact intrinsic distance between the spring's ends (the target length).
     spring_kind : (k,) int8

@@ -261,7 +261,7 @@ def _check_budget(recipe: Recipe, source: str) -> None:
     from fabkit.surfaces import estimate_faces
 
     try:
-        estimate = int(estimate_faces(recipe.surface))
+        estimate = int(estimate_faces(recipe.surface, base_dir=recipe.base_dir))
     except (ValueError, ArithmeticError) as exc:
         raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
     if estimate > recipe.face_budget:
