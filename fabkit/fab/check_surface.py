@@ -1,0 +1,112 @@
+"""The check stage's work: self-intersections and clearance of an embedded surface, at print scale."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_surface(
+    surface,
+    embedding,
+    *,
+    thickness_mm: float,
+    size_mm: float | None = None,
+    scale_mm: float | None = None,
+    geodesic_edges: int = 8,
+    max_examples: int = 20,
+    allow: bool = False,
+    progress=None,
+):
+    """Count self-intersections and measure clearance; fail unless ``allow``.
+
+    Parameters
+    ----------
+    surface : fabkit.mesh.IntrinsicMesh
+    embedding : fabkit.mesh.Embedding
+        Positions in hyperbolic units.
+    thickness_mm : float
+        The wall: clearance below it fails.
+    size_mm, scale_mm : float or None
+        Print scale, see :func:`fabkit.fab.scale.scale_mm`.
+    geodesic_edges : int
+        See :func:`fabkit.fab.clearance.clearance`.
+    max_examples : int
+        Intersections listed in ``info["examples"]``.
+    allow : bool
+        Report, never fail.
+
+    Returns
+    -------
+    fabkit.artifact.Artifact
+        arrays: ``pairs`` (p, 2) int64 intersecting face pairs, ``points`` (p, 3)
+        float64 mm; info: ``intersecting_pairs``, ``intersecting_faces``,
+        ``examples`` (``{"faces": [a, b], "point_mm": [x, y, z]}``),
+        ``min_clearance_mm`` (None if nothing far apart within twice the wall),
+        ``clearance_point_mm``, ``close_vertices``, ``thickness_mm``, ``scale_mm``, ``ok``.
+
+    Raises
+    ------
+    fabkit.errors.StageFailed
+        Self-intersections or clearance below the wall, unless ``allow``.
+    """
+    from fabkit.artifact import Artifact
+    from fabkit.errors import StageFailed
+    from fabkit.fab.clearance import clearance
+    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.fab.scale import scale_mm as _scale_mm
+
+    try:
+        s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)
+    except ValueError as exc:
+        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
+    P = np.asarray(embedding.positions, np.float64) * s
+    F = np.asarray(surface.faces, np.int64)
+    if progress is not None:
+        progress.update(f"self-intersections of {len(F)} faces")
+    pairs, points = intersecting_pairs(P, F, return_points=True)
+    faces_hit = np.unique(pairs.ravel())
+    examples = [
+        {"faces": [int(a), int(b)], "point_mm": [round(float(x), 4) for x in pt]}
+        for (a, b), pt in zip(pairs[:max_examples], points[:max_examples])
+    ]
+    if progress is not None:
+        progress.update("clearance")
+    c = clearance(P, F, thickness_mm, geodesic_edges=geodesic_edges)
+    thin = c.min_distance is not None and c.min_distance < thickness_mm
+    ok = len(pairs) == 0 and not thin
+    info = {
+        "intersecting_pairs": int(len(pairs)),
+        "intersecting_faces": int(len(faces_hit)),
+        "examples": examples,
+        "min_clearance_mm": c.min_distance,
+        "clearance_point_mm": None if c.point is None else [round(x, 4) for x in c.point],
+        "clearance_vertices": None if c.pair is None else list(c.pair),
+        "close_vertices": int(c.close_vertices),
+        "clearance_search_mm": c.search,
+        "clearance_sources_capped": bool(c.sources_capped),
+        "thickness_mm": float(thickness_mm),
+        "scale_mm": float(s),
+        "allowed": bool(allow),
+        "ok": bool(ok),
+    }
+    if not ok and not allow:
+        if len(pairs):
+            where = points[0]
+            raise StageFailed(
+                f"the embedded surface crosses itself: {len(pairs)} face pairs ({len(faces_hit)} faces), "
+                f"e.g. faces {int(pairs[0, 0])} and {int(pairs[0, 1])} at "
+                f"({where[0]:.1f}, {where[1]:.1f}, {where[2]:.1f}) mm",
+                hint="embed.repulsion (push the sheets apart), or check.allow: true to build anyway",
+            )
+        x, y, z = c.point
+        raise StageFailed(
+            f"parts of the surface far apart on it come {c.min_distance:.2f} mm close at "
+            f"({x:.1f}, {y:.1f}, {z:.1f}) mm, less than the {thickness_mm:.2f} mm wall "
+            f"({c.close_vertices} vertices too close)",
+            hint="embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), "
+            "thicken.thickness_mm (a thinner wall), or check.allow: true",
+        )
+    return Artifact(
+        arrays={"pairs": pairs.astype(np.int64).reshape(-1, 2), "points": points.astype(np.float64).reshape(-1, 3)},
+        info=info,
+    )

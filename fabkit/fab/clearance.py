@@ -1,0 +1,155 @@
+"""Clearance: how close parts of a surface come that are far apart on the surface.
+
+Two vertices count as *far apart* when the shortest path between them along
+the mesh's edges is longer than both ``geodesic_edges`` median edge lengths
+and twice their distance in space. The second condition keeps neighbours on
+a smooth sheet (where the path is about as long as the straight line) out,
+whatever the wall; the first keeps the vertices of one small crease out.
+The clearance is the smallest distance in space between far-apart vertices.
+
+Candidates come from a k-d tree (pairs closer than ``search_mm``); of those,
+only pairs whose connecting line is steep against a vertex normal can be the
+closest approach of two sheets (sheets meet their closest along the normal),
+so only they are tested with a Dijkstra search along the edges, limited to
+the longest path that could still count as near.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Pairs whose connecting line makes a cosine below this with both vertex normals are skipped.
+_NORMAL_COS = 0.5
+
+#: Sources per Dijkstra batch (bounds memory to batch x vertices floats).
+_DIJKSTRA_BATCH = 64
+
+
+@dataclass
+class Clearance:
+    """The result of :func:`clearance` (all lengths in the unit of the positions, mm in the check stage)."""
+
+    min_distance: float | None  #: smallest distance between far-apart vertices, None if none within search
+    pair: tuple[int, int] | None  #: the vertices that realise it
+    point: tuple[float, float, float] | None  #: their midpoint
+    close_vertices: int  #: vertices with a far-apart vertex closer than ``threshold``
+    threshold: float
+    search: float
+    sources_tested: int
+    sources_capped: bool
+
+
+def _edge_graph(P: np.ndarray, F: np.ndarray):
+    from scipy.sparse import coo_matrix
+
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    E = np.unique(E, axis=0)
+    w = np.linalg.norm(P[E[:, 0]] - P[E[:, 1]], axis=1)
+    n = len(P)
+    G = coo_matrix((w, (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+    return G, float(np.median(w)) if len(w) else 0.0
+
+
+def clearance(
+    positions: np.ndarray,
+    faces: np.ndarray,
+    threshold: float,
+    *,
+    geodesic_edges: int = 8,
+    search: float | None = None,
+    max_sources: int = 20000,
+) -> Clearance:
+    """Smallest distance in space between vertices far apart on the surface.
+
+    Parameters
+    ----------
+    positions : (n, 3) float64
+        Vertex positions (mm in the check stage).
+    faces : (m, 3) int64
+    threshold : float
+        Distance below which a far-apart pair is too close (the wall thickness).
+    geodesic_edges : int
+        A path along the edges must be longer than this many median edge
+        lengths (and than twice the distance) for two vertices to be far apart.
+    search : float, optional
+        Largest distance looked at; default twice ``threshold``.
+    max_sources : int
+        Most vertices searched from (the closest pairs first).
+
+    Returns
+    -------
+    Clearance
+    """
+    from scipy.sparse.csgraph import dijkstra
+    from scipy.spatial import cKDTree
+
+    from fabkit.fab import thicken_geometry as geo
+
+    P = np.asarray(positions, np.float64).reshape(-1, 3)
+    F = np.asarray(faces, np.int64).reshape(-1, 3)
+    search = 2.0 * float(threshold) if search is None else float(search)
+    empty = Clearance(None, None, None, 0, float(threshold), search, 0, False)
+    if len(F) == 0:
+        return empty
+    G, edge = _edge_graph(P, F)
+    fn, _ = geo.face_normals(P, F)
+    vn = geo.vertex_normals(P, F, fn)
+    pairs = cKDTree(P).query_pairs(search, output_type="ndarray")
+    if len(pairs) == 0:
+        return empty
+    i, j = pairs[:, 0], pairs[:, 1]
+    d_vec = P[j] - P[i]
+    d = np.linalg.norm(d_vec, axis=1)
+    u = d_vec / np.maximum(d, 1e-300)[:, None]
+    steep = (np.abs(np.einsum("ij,ij->i", u, vn[i])) > _NORMAL_COS) | (
+        np.abs(np.einsum("ij,ij->i", u, vn[j])) > _NORMAL_COS
+    )
+    i, j, d = i[steep], j[steep], d[steep]
+    order = np.argsort(d, kind="stable")
+    i, j, d = i[order], j[order], d[order]
+    need = np.maximum(geodesic_edges * edge, 2.0 * d)  # far iff path > need
+    limit = float(max(geodesic_edges * edge, 2.0 * search))
+
+    # Sources in order of their closest pair.
+    _, first = np.unique(i, return_index=True)
+    sources = i[np.sort(first)]
+    capped = len(sources) > max_sources
+    sources = sources[:max_sources]
+    rank = np.full(len(P), -1, np.int64)
+    rank[sources] = np.arange(len(sources))
+    far = np.zeros(len(i), bool)
+    tested = np.zeros(len(i), bool)
+    best = None
+    for s in range(0, len(sources), _DIJKSTRA_BATCH):
+        chunk = sources[s : s + _DIJKSTRA_BATCH]
+        sel = np.flatnonzero((rank[i] >= s) & (rank[i] < s + len(chunk)))
+        if best is not None:
+            sel = sel[d[sel] < max(best, threshold)]
+        if len(sel) == 0:
+            continue
+        dist = dijkstra(G, directed=False, indices=chunk, limit=limit)
+        path = dist[rank[i[sel]] - s, j[sel]]
+        far[sel] = path > need[sel]
+        tested[sel] = True
+        hits = sel[far[sel]]
+        if len(hits):
+            k = hits[np.argmin(d[hits])]
+            best = float(d[k]) if best is None else min(best, float(d[k]))
+    if best is None:
+        return Clearance(None, None, None, 0, float(threshold), search, len(sources), capped)
+    k = int(np.flatnonzero(far & (d == best))[0])
+    close = far & (d < threshold)
+    close_vertices = len(np.unique(np.concatenate([i[close], j[close]])))
+    mid = 0.5 * (P[i[k]] + P[j[k]])
+    return Clearance(
+        float(best),
+        (int(i[k]), int(j[k])),
+        (float(mid[0]), float(mid[1]), float(mid[2])),
+        int(close_vertices),
+        float(threshold),
+        search,
+        len(sources),
+        capped,
+    )

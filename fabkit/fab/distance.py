@@ -1,0 +1,87 @@
+"""Distances from points to a triangle mesh, vectorised (closest point on a triangle, after Ericson)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(k,) float64: distance from each point p[i] to triangle (a[i], b[i], c[i]); all (k, 3)."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1 = np.einsum("ij,ij->i", ab, ap)
+    d2 = np.einsum("ij,ij->i", ac, ap)
+    bp = p - b
+    d3 = np.einsum("ij,ij->i", ab, bp)
+    d4 = np.einsum("ij,ij->i", ac, bp)
+    cp = p - c
+    d5 = np.einsum("ij,ij->i", ab, cp)
+    d6 = np.einsum("ij,ij->i", ac, cp)
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    denom = va + vb + vc
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = vb / denom
+        w = vc / denom
+    q = a + ab * v[:, None] + ac * w[:, None]  # interior
+    # Regions, later assignments win where they apply (they exclude each other).
+    def put(mask, val):
+        q[mask] = val[mask]
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
+        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        put(m, b + (c - b) * t[:, None])
+        m = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
+        t = d2 / (d2 - d6)
+        put(m, a + ac * t[:, None])
+        m = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
+        t = d1 / (d1 - d3)
+        put(m, a + ab * t[:, None])
+    put((d6 >= 0) & (d5 <= d6), c)
+    put((d3 >= 0) & (d4 <= d3), b)
+    put((d1 <= 0) & (d2 <= 0), a)
+    return np.linalg.norm(p - q, axis=1)
+
+
+def points_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 16) -> np.ndarray:
+    """(s,) float64: distance from each point to the mesh, over the ``k`` triangles with the nearest centroids.
+
+    Exact when the closest triangle is among those ``k`` (always, for points
+    near a mesh of even triangle sizes); otherwise an upper bound.
+    """
+    from scipy.spatial import cKDTree
+
+    P = np.asarray(points, np.float64).reshape(-1, 3)
+    T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    k = int(min(k, len(T)))
+    _, idx = cKDTree(T.mean(axis=1)).query(P, k=k)
+    idx = idx.reshape(len(P), k)
+    best = np.full(len(P), np.inf)
+    for col in range(k):
+        tri = T[idx[:, col]]
+        best = np.minimum(best, point_triangle_distance(P, tri[:, 0], tri[:, 1], tri[:, 2]))
+    return best
+
+
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
+    """(count + m', 3) float64: area-weighted random points on the mesh, plus every vertex."""
+    rng = np.random.default_rng(seed)
+    V = np.asarray(vertices, np.float64)
+    T = V[np.asarray(faces, np.int64)]
+    area = 0.5 * np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]), axis=1)
+    if area.sum() <= 0:
+        return V.copy()
+    f = rng.choice(len(T), size=count, p=area / area.sum())
+    r1, r2 = rng.random(count), rng.random(count)
+    flip = r1 + r2 > 1
+    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
+    pts = T[f, 0] + (T[f, 1] - T[f, 0]) * r1[:, None] + (T[f, 2] - T[f, 0]) * r2[:, None]
+    return np.concatenate([pts, V[np.unique(faces)]])
+
+
+def hausdorff(va, fa, vb, fb, samples: int = 20000) -> float:
+    """Largest distance, either way, between two meshes, from sampled points and all vertices (mm if they are)."""
+    pa = sample_surface(va, fa, samples, seed=1)
+    pb = sample_surface(vb, fb, samples, seed=2)
+    return float(max(points_to_mesh(pa, vb, fb).max(initial=0.0), points_to_mesh(pb, va, fa).max(initial=0.0)))

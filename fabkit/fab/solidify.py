@@ -1,0 +1,120 @@
+"""Between numpy triangle meshes and manifold3d, with welding.
+
+manifold3d decides manifoldness by shared vertex indices and works in
+float32: weld first, scale to millimetres before converting. Use these from
+any stage that builds solids (thicken, simplify, support).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fabkit.constants import TOL
+
+
+def weld(vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TOL.weld_mm):
+    """Merge vertices closer than ``tol_mm`` (on a grid of that pitch) and drop collapsed faces.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64
+    tol_mm : float
+        Merge distance, mm; vertices in the same grid cell of this pitch merge.
+
+    Returns
+    -------
+    vertices : (k, 3) float64
+        The first vertex of each merged group, in order of first use.
+    faces : (m', 3) int64
+        Faces with at least two distinct corners removed if collapsed.
+    face_index : (m',) int64
+        For each kept face, its index in the input.
+    """
+    V = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(V) == 0:
+        return V.copy(), F.copy(), np.arange(len(F), dtype=np.int64)
+    key = np.round(V / float(tol_mm)).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    newF = rank[inverse][F]
+    keep = (newF[:, 0] != newF[:, 1]) & (newF[:, 1] != newF[:, 2]) & (newF[:, 2] != newF[:, 0])
+    return V[first[order]], newF[keep], np.flatnonzero(keep).astype(np.int64)
+
+
+def to_manifold(vertices: np.ndarray, faces: np.ndarray):
+    """A ``manifold3d.Manifold`` of a welded mesh in mm (check ``.status()``).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64, outward
+    """
+    import manifold3d as m3
+
+    V = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1, 3)
+    F = np.ascontiguousarray(faces, dtype=np.uint32).reshape(-1, 3)
+    return m3.Manifold(m3.Mesh(vert_properties=V, tri_verts=F))
+
+
+def from_manifold(manifold):
+    """(vertices (n, 3) float64, faces (m, 3) int64) of a Manifold, vertices shared as manifold3d keeps them."""
+    mesh = manifold.to_mesh()
+    V = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy()
+    F = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3).copy()
+    return V, F
+
+
+@dataclass
+class SolidReport:
+    """What manifold3d and the self-intersection test say of a closed mesh."""
+
+    status: str  #: manifold3d's status name, "NoError" when it accepts the mesh
+    bodies: int  #: connected pieces
+    genus: int
+    volume_mm3: float
+    area_mm2: float
+    self_intersecting_pairs: int  #: -1 when not computed
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "NoError" and self.bodies == 1 and self.self_intersecting_pairs in (0, -1) and self.volume_mm3 > 0
+
+
+def inspect_solid(vertices: np.ndarray, faces: np.ndarray, *, self_intersections: bool = True) -> SolidReport:
+    """Check a closed mesh with manifold3d (status, bodies, genus, volume) and :mod:`fabkit.fab.intersect`.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64
+    self_intersections : bool
+        Also count self-intersecting face pairs (the costly part).
+    """
+    from fabkit.fab.intersect import intersecting_pairs
+
+    m = to_manifold(vertices, faces)
+    status = m.status().name
+    if status != "NoError":
+        return SolidReport(status, 0, 0, 0.0, 0.0, -1)
+    bodies = len(m.decompose())
+    pairs = len(intersecting_pairs(vertices, faces)) if self_intersections else -1
+    return SolidReport(status, bodies, int(m.genus()), float(m.volume()), float(m.surface_area()), pairs)
+
+
+def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Signed volume of a closed mesh, mm^3 (positive when outward), in float64."""
+    T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    return float(np.einsum("ij,ij->i", T[:, 0], np.cross(T[:, 1], T[:, 2])).sum() / 6.0)
+
+
+def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Total area of a triangle mesh, in the square of the vertices' unit."""
+    T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    return float(0.5 * np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]), axis=1).sum())

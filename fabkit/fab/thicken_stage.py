@@ -1,0 +1,123 @@
+"""From an embedded surface to the thicken stage's Solid: scale, thicken, verify, report."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from fabkit.fab.scale import extents
+from fabkit.fab.scale import scale_mm as _scale_mm
+
+
+def _compact(V: np.ndarray, F: np.ndarray):
+    used = np.unique(F)
+    lut = np.full(len(V), -1, np.int64)
+    lut[used] = np.arange(len(used))
+    return V[used], lut[F]
+
+
+def thicken_surface(
+    surface,
+    embedding,
+    *,
+    thickness_mm: float,
+    size_mm: float | None = None,
+    scale_mm: float | None = None,
+    rim: str = "round",
+    progress=None,
+):
+    """Scale an embedded surface to mm and thicken it into one verified closed solid.
+
+    Parameters
+    ----------
+    surface : fabkit.mesh.IntrinsicMesh
+        Its faces and face labels are used.
+    embedding : fabkit.mesh.Embedding
+        Positions in hyperbolic units.
+    thickness_mm : float
+    size_mm, scale_mm : float or None
+        See :func:`fabkit.fab.scale.scale_mm` (scale_mm wins).
+    rim : "round" or "flat"
+
+    Returns
+    -------
+    fabkit.mesh.Solid
+        Vertices in mm, outward faces, labels from the surface's faces (rims
+        carry their boundary face's label), and ``info``: ``scale_mm``,
+        ``thickness_mm``, ``size_mm`` (the solid's extents, (3,)), ``volume_mm3``,
+        ``area_mm2``, ``surface_area_mm2`` (mid-surface), ``faces``, ``genus``,
+        ``method``, ``rim``, ``seconds`` and the offset's figures.
+
+    Raises
+    ------
+    fabkit.errors.StageFailed
+        The surface cannot be thickened, or the result fails manifold3d's or
+        the self-intersection check.
+    """
+    from fabkit.errors import StageFailed
+    from fabkit.fab.solidify import inspect_solid, mesh_area, mesh_volume
+    from fabkit.fab.thicken import ThickenError, thicken_offset
+    from fabkit.fab.thicken_geometry import euler_characteristic
+    from fabkit.mesh import Solid
+
+    t0 = time.monotonic()
+    try:
+        s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)
+    except ValueError as exc:
+        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
+    V = np.asarray(embedding.positions, np.float64) * s
+    F = np.asarray(surface.faces, np.int64)
+    if not np.all(np.isfinite(V)):
+        raise StageFailed("the embedding has non-finite positions", hint="embed.max_iterations")
+    try:
+        shell = thicken_offset(V, F, thickness_mm, rim=rim, progress=progress)
+    except ThickenError as exc:
+        raise StageFailed(
+            f"cannot thicken to {thickness_mm:.2f} mm at {s:.2f} mm per unit: {exc}",
+            hint="thicken.thickness_mm (thinner wall), thicken.size_mm (larger print) or embed.bending (smoother surface)",
+        ) from None
+    except ValueError as exc:
+        raise StageFailed(f"cannot thicken this surface: {exc}", hint="surface") from None
+    Vs, Fs = _compact(shell.vertices, shell.faces)
+    report = inspect_solid(Vs, Fs, self_intersections=False)
+    chi = euler_characteristic(F)
+    expected_genus = 1 - chi
+    problems = []
+    if report.status != "NoError":
+        problems.append(f"manifold3d status {report.status}")
+    if report.bodies != 1:
+        problems.append(f"{report.bodies} bodies, expected 1")
+    if report.status == "NoError" and report.genus != expected_genus:
+        problems.append(f"genus {report.genus}, expected {expected_genus} from the surface's Euler characteristic {chi}")
+    if shell.info.get("self_intersecting_pairs", 0) > 0:
+        problems.append(f"{shell.info['self_intersecting_pairs']} self-intersecting face pairs")
+    volume = mesh_volume(Vs, Fs)
+    if volume <= 0:
+        problems.append(f"volume {volume:.3g} mm^3 is not positive (faces inward)")
+    if problems:
+        raise StageFailed(
+            "the thickened solid is not printable: " + "; ".join(problems),
+            hint="thicken.thickness_mm or thicken.size_mm",
+        )
+    labels = np.asarray(surface.face_labels, np.int32)[shell.source_face]
+    mid_area = mesh_area(V, F)
+    ext = extents(Vs)
+    info = {
+        "scale_mm": float(s),
+        "thickness_mm": float(thickness_mm),
+        "size_mm": [float(x) for x in ext],
+        "volume_mm3": float(volume),
+        "area_mm2": float(mesh_area(Vs, Fs)),
+        "surface_area_mm2": float(mid_area),
+        "volume_over_area_thickness": float(volume / (mid_area * thickness_mm)) if mid_area > 0 else None,
+        "faces": int(len(Fs)),
+        "vertices": int(len(Vs)),
+        "genus": int(report.genus),
+        "method": "offset-split",
+        "rim": rim,
+        "label_names": list(surface.label_names),
+        "seconds": round(time.monotonic() - t0, 3),
+        **shell.info,
+    }
+    return Solid(vertices=Vs, faces=Fs, face_labels=labels, info=info)

@@ -1,0 +1,63 @@
+"""check: find self-intersections of the embedded surface and measure its clearance at print scale.
+
+A surface that crosses itself, or whose parts that are far apart on the
+surface come closer in space than the wall thickness, cannot print as
+intended: the stage fails with the recipe key that helps, unless
+``check.allow: true`` (the figures are then still reported).
+The work is :func:`fabkit.fab.check_surface.check_surface`.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from fabkit.artifact import Artifact
+from fabkit.stages._section import SectionModel
+
+VERSION = 1
+
+
+class Section(SectionModel):
+    """The ``check`` section of a recipe."""
+
+    allow: bool = Field(False, description="report self-intersections and thin clearance but do not fail the build")
+    geodesic_edges: int = Field(
+        8,
+        ge=1,
+        le=1000,
+        description=(
+            "two vertices are far apart when the path along the mesh's edges between them is longer than "
+            "this many median edge lengths and than twice their distance in space (edge lengths)"
+        ),
+    )
+    max_examples: int = Field(20, ge=0, le=10000, description="how many intersections the report lists (count)")
+
+
+def params(recipe) -> dict:
+    """The check section plus the print scale and wall read from ``thicken``."""
+    out = recipe.check.model_dump(mode="json")
+    th = recipe.thicken
+    out["size_mm"] = None if th.size_mm is None else float(th.size_mm)
+    out["scale_mm"] = None if th.scale_mm is None else float(th.scale_mm)
+    out["thickness_mm"] = float(th.thickness_mm)
+    return out
+
+
+def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
+    """Check the embedded surface; see :func:`fabkit.fab.check_surface.check_surface`."""
+    from fabkit.fab.check_surface import check_surface
+    from fabkit.mesh import Embedding, IntrinsicMesh
+
+    surface = IntrinsicMesh.from_artifact(inputs["surface"])
+    embedding = Embedding.from_artifact(inputs["embed"])
+    return check_surface(
+        surface,
+        embedding,
+        thickness_mm=float(params["thickness_mm"]),
+        size_mm=params.get("size_mm"),
+        scale_mm=params.get("scale_mm"),
+        geodesic_edges=int(params.get("geodesic_edges", 8)),
+        max_examples=int(params.get("max_examples", 20)),
+        allow=bool(params.get("allow", False)),
+        progress=progress,
+    )
