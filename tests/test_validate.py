@@ -101,7 +101,7 @@ def test_stage_on_a_good_print_passes_with_fidelity_and_pictures():
     assert info["printer"]["layer_mm"] == 0.2 and info["material"]["name"] == "pla"
     np.testing.assert_allclose(info["material"]["estimate"]["volume_mm3"], 4000.0)
     images = images_from_arrays(art.arrays)
-    assert set(images) == {"residual", "disk", "print"}
+    assert set(images) == {"residual", "poincare", "print"}
     for name, png in images.items():
         assert png.startswith(PNG_MAGIC), name
     assert "render_errors" not in info
@@ -192,10 +192,10 @@ def test_render_errors_do_not_lose_the_checks(monkeypatch):
     art = stage.run(params(), ins, NullProgress())
     assert art.info["ok"] is True
     assert "no OpenGL" in art.info["render_errors"]["residual"]
-    assert set(images_from_arrays(art.arrays)) == {"disk", "print"}
+    assert set(images_from_arrays(art.arrays)) == {"poincare", "print"}
     from PIL import Image
 
-    img = Image.open(io.BytesIO(images_from_arrays(art.arrays)["disk"]))
+    img = Image.open(io.BytesIO(images_from_arrays(art.arrays)["poincare"]))
     assert img.size == (800, 600)
 
 

@@ -31,7 +31,7 @@ SECTIONS = (
 #: Captions of the known pictures (others are shown under their name).
 CAPTIONS = {
     "residual": "The embedded surface, edges coloured by their length error (green exact, red off).",
-    "disk": "The same mesh in the Poincaré disk (or its model), edges coloured the same way.",
+    "poincare": "The same mesh in the Poincaré disk (or its model), edges coloured the same way.",
     "print": "The print from three sides: overhangs red, thin walls orange, crossings purple, island starts magenta.",
     "islands": "Where each island starts: the layer and its height.",
 }

@@ -123,7 +123,7 @@ def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, 
         if edge_residual is None or len(edge_residual) != len(edges):
             edge_residual = np.zeros(len(edges))
         jobs.append(("residual", lambda: {"residual": render.render_residual(embed.positions, surface.faces, edges, edge_residual)}))
-        jobs.append(("disk", lambda: {"disk": render.render_model(surface.uv, surface.model, edges, edge_residual)}))
+        jobs.append(("poincare", lambda: {"poincare": render.render_model(surface.uv, surface.model, edges, edge_residual)}))
     jobs.append(("print", lambda: render.render_print_views(pm, marks, printer)))
     for name, job in jobs:
         if progress is not None:
