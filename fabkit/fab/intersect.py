@@ -30,8 +30,8 @@ import numpy as np
 #: Candidate pairs handled per vectorised batch (bounds peak memory to ~1 GB).
 _BATCH = 400_000
 
-#: Plane distances below this fraction of the mesh's bounding-box diagonal count as zero.
-_REL_EPS = 1e-10
+#: Plane distances below this fraction of the pair's size (plus the coordinates' rounding) count as zero.
+_REL_EPS = 1e-12
 
 #: Shared-vertex pairs must overlap along more than this fraction of their size.
 _REL_OVERLAP = 1e-9
@@ -148,12 +148,18 @@ def _cut_interval(T: np.ndarray, d: np.ndarray, D: np.ndarray):
     return t_lo[r, ilo], t_hi[r, ihi], pts[r, ilo], pts[r, ihi]
 
 
-def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps: float):
-    """Narrow phase on a batch. Returns (hit (p,) bool, point (p, 3) float64)."""
+def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps_abs: float):
+    """Narrow phase on a batch. Returns (hit (p,) bool, point (p, 3) float64).
+
+    ``eps_abs``: the coordinates' own rounding; a pair's zero tolerance is
+    that plus ``_REL_EPS`` times the pair's size.
+    """
     a, b = P[:, 0], P[:, 1]
     Fa, Fb = F[a], F[b]
     shared = (Fa[:, :, None] == Fb[:, None, :]).sum(axis=(1, 2))
     TA, TB = V[Fa], V[Fb]
+    pair_size = np.maximum(np.ptp(TA, axis=1).max(axis=1), np.ptp(TB, axis=1).max(axis=1))
+    eps = (eps_abs + _REL_EPS * pair_size)[:, None]
     nA = np.cross(TA[:, 1] - TA[:, 0], TA[:, 2] - TA[:, 0])
     nB = np.cross(TB[:, 1] - TB[:, 0], TB[:, 2] - TB[:, 0])
     lA, lB = np.linalg.norm(nA, axis=1), np.linalg.norm(nB, axis=1)
@@ -192,23 +198,35 @@ def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps: float):
         loB, hiB, pLoB, pHiB = _cut_interval(TB[gp], dB[gp], D)
         lo = np.maximum(loA, loB)
         hi = np.minimum(hiA, hiB)
-        size = np.maximum(np.ptp(TA[gp], axis=1).max(axis=1), np.ptp(TB[gp], axis=1).max(axis=1))
+        size = pair_size[gp]
         need = np.where(shared[gp] > 0, _REL_OVERLAP * size, 0.0)
         ok = np.where(shared[gp] > 0, hi - lo > need, hi >= lo)
-        hit[gp] = ok
         p_lo = np.where((loA >= loB)[:, None], pLoA, pLoB)
         p_hi = np.where((hiA <= hiB)[:, None], pHiA, pHiB)
-        point[gp] = 0.5 * (p_lo + p_hi)
+        mid = 0.5 * (p_lo + p_hi)
+        # Guard against ill-conditioned lines (nearly parallel planes): the
+        # crossing found must lie on both triangles.
+        k = np.flatnonzero(ok)
+        if len(k):
+            from fabkit.fab.distance import point_triangle_distance
+
+            g = gp[k]
+            tol = 1e-6 * size[k] + 10 * eps[g, 0]
+            dA = point_triangle_distance(mid[k], TA[g, 0], TA[g, 1], TA[g, 2])
+            dB_ = point_triangle_distance(mid[k], TB[g, 0], TB[g, 1], TB[g, 2])
+            ok[k] = (dA <= tol) & (dB_ <= tol)
+        hit[gp] = ok
+        point[gp] = mid
 
     hit |= shared == 3
     return hit, point
 
 
 def _scale_eps(V: np.ndarray) -> float:
+    """The rounding of the coordinates themselves (a few ulps of the largest)."""
     if len(V) == 0:
         return 0.0
-    diag = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
-    return _REL_EPS * max(diag, 1e-300)
+    return 8.0 * np.finfo(np.float64).eps * float(np.abs(V).max())
 
 
 def intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, return_points: bool = False):

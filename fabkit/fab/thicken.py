@@ -43,6 +43,9 @@ FOLD_RATIO = 0.3
 #: Factor applied to a folding sheet's share of the wall each round.
 SHIFT = 0.7
 
+#: Changes of the split spread over this many wall thicknesses.
+SMOOTH_WIDTH = 1.0
+
 #: Segments of a round rim's half-circle.
 RIM_SEGMENTS = 6
 
@@ -135,12 +138,56 @@ def _folded(V: np.ndarray, F: np.ndarray, fn: np.ndarray, area: np.ndarray, P: n
     return signed < FOLD_RATIO * area
 
 
-def _smooth(alpha: np.ndarray, A, rounds: int = 2) -> np.ndarray:
-    """Average alpha with its neighbours' (half own, half theirs)."""
-    deg = np.asarray(A.sum(axis=1)).ravel()
+def _tilt_factor(V, F, fn, area, h, n_vertices: int) -> np.ndarray:
+    """(n,) float64 >= 1: how much to lengthen each vertex's wall for the sheets' tilt.
+
+    Where the split changes along the surface, both sheets lean by the same
+    angle beta against the surface (tan beta = |grad h|, h the outer
+    offset), and the wall between them, measured square to them, is T cos beta.
+    """
+    T = V[F]
+    g = np.zeros((len(F), 3))
+    for k in range(3):
+        e = T[:, (k + 2) % 3] - T[:, (k + 1) % 3]  # edge opposite corner k
+        g += h[F[:, k]][:, None] * np.cross(fn, e)
+    g /= (2.0 * area)[:, None]
+    factor_f = np.sqrt(1.0 + np.einsum("ij,ij->i", g, g))
+    out = np.ones(n_vertices)
+    for k in range(3):
+        np.maximum.at(out, F[:, k], factor_f)
+    return np.minimum(out, MITRE_CAP)
+
+
+class _Smoother:
+    """Screened-Poisson smoothing on the mesh graph: solve (I + lam L) y = x, L the graph Laplacian.
+
+    ``lam`` = (width / edge)^2 spreads a change over about ``width``.
+    """
+
+    def __init__(self, A, width_edges: float):
+        from scipy.sparse import diags, identity
+        from scipy.sparse.linalg import factorized
+
+        deg = np.asarray(A.sum(axis=1)).ravel()
+        L = diags(deg) - A
+        self.solve = factorized((identity(A.shape[0]) + (width_edges**2) * L).tocsc())
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.solve(np.ascontiguousarray(x, np.float64))
+
+
+def _fit_within(smooth: _Smoother, lo: np.ndarray, hi: np.ndarray, rounds: int = 8) -> np.ndarray:
+    """A smooth split, as near 1/2 as the bounds allow: smooth, then push the target where bounds are broken."""
+    target = np.clip(0.5, lo, hi)
+    alpha = smooth(target)
     for _ in range(rounds):
-        alpha = 0.5 * (alpha + (A @ alpha) / np.maximum(deg, 1))
-    return alpha
+        over = np.maximum(alpha - hi, 0.0)
+        under = np.maximum(lo - alpha, 0.0)
+        if not over.any() and not under.any():
+            break
+        target = target - 2.0 * over + 2.0 * under
+        alpha = smooth(target)
+    return np.clip(alpha, lo, hi)
 
 
 def thicken_offset(
@@ -197,6 +244,8 @@ def thicken_offset(
     alpha = np.full(n, 0.5)
     lo, hi = np.zeros(n), np.ones(n)
     A = geo.vertex_neighbours(F, n)
+    edge = float(np.median(np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1)))
+    smoother = None
     rounds = 0
     pairs = np.zeros((0, 2), np.int64)
     for rounds in range(1, max_rounds + 1):
@@ -240,8 +289,9 @@ def thicken_offset(
                 f"({where[0]:.1f}, {where[1]:.1f}, {where[2]:.1f}) mm: the surface bends tighter than "
                 f"the {t:.2f} mm wall allows on both sides there"
             )
-        alpha = np.clip(alpha, lo, hi)
-        alpha = np.clip(_smooth(alpha, A), lo, hi)
+        if smoother is None:
+            smoother = _Smoother(A, SMOOTH_WIDTH * t / max(edge, 1e-12))
+        alpha = _fit_within(smoother, lo, hi)
     else:
         raise ThickenError(
             f"the offset sheets still fold or cross after {max_rounds} rounds "
