@@ -45,22 +45,36 @@ def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.n
 
 
 def points_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 16) -> np.ndarray:
-    """(s,) float64: distance from each point to the mesh, over the ``k`` triangles with the nearest centroids.
+    """(s,) float64: exact distance from each point to the mesh.
 
-    Exact when the closest triangle is among those ``k`` (always, for points
-    near a mesh of even triangle sizes); otherwise an upper bound.
+    The ``k`` triangles with the nearest centroids are tried first; a point
+    whose answer could still be beaten by a triangle further down the list
+    (its k-th centroid is closer than the distance found plus the largest
+    triangle's radius) is retried with twice as many, until none can.
     """
     from scipy.spatial import cKDTree
 
     P = np.asarray(points, np.float64).reshape(-1, 3)
     T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
-    k = int(min(k, len(T)))
-    _, idx = cKDTree(T.mean(axis=1)).query(P, k=k)
-    idx = idx.reshape(len(P), k)
+    if len(T) == 0:
+        return np.full(len(P), np.inf)
+    centre = T.mean(axis=1)
+    r_max = float(np.linalg.norm(T - centre[:, None, :], axis=2).max())
+    tree = cKDTree(centre)
     best = np.full(len(P), np.inf)
-    for col in range(k):
-        tri = T[idx[:, col]]
-        best = np.minimum(best, point_triangle_distance(P, tri[:, 0], tri[:, 1], tri[:, 2]))
+    todo = np.arange(len(P))
+    while len(todo):
+        kk = int(min(k, len(T)))
+        dist, idx = tree.query(P[todo], k=kk)
+        dist = dist.reshape(len(todo), kk)
+        idx = idx.reshape(len(todo), kk)
+        for col in range(kk):
+            tri = T[idx[:, col]]
+            best[todo] = np.minimum(best[todo], point_triangle_distance(P[todo], tri[:, 0], tri[:, 1], tri[:, 2]))
+        if kk >= len(T):
+            break
+        todo = todo[dist[:, -1] < best[todo] + r_max]
+        k *= 2
     return best
 
 
