@@ -243,3 +243,18 @@ def test_region_layers_count_every_post_in_every_layer():
 
     plain = estimate_print(est["volume_mm3"], pm.face_areas.sum(), 20.0, FDM, PLA)
     np.testing.assert_allclose(est["time_s"] - plain["time_s"], (2525 - 100) * REGION_OVERHEAD_S)
+
+
+@pytest.mark.parametrize("side, status", [(1.0, "warn"), (4.0, "fail")])
+def test_a_small_ledge_warns_and_a_large_one_fails(side, status):
+    import manifold3d as m3
+
+    body = m3.Manifold.cube((20.0, 20.0, 10.0))
+    ledge = m3.Manifold.cube((side, side, 1.0)).translate((20.0 - 0.5, 8.0, 5.0))  # sticks out of the +x wall
+    mesh = m3.Manifold.batch_boolean([body, ledge], m3.OpType.Add).to_mesh()
+    checks, _ = statuses(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+    over = checks["overhang"]
+    assert over["status"] == status
+    np.testing.assert_allclose(over["value"], (side - 0.5) * side, rtol=1e-6)  # the ledge's underside outside the wall
+    assert "z 5.0..5.0" in over["message"]
+    assert failing(checks) == ({"overhang"} if status == "fail" else set())

@@ -186,7 +186,8 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     (within half a layer of the lowest point: slicers drop the part onto the
     bed), when a ray cast straight down meets material within one layer, or
     when a support strut (``pm.anchors``) reaches it (:func:`near_anchor`).
-    Fails above :data:`~fabkit.report.limits.OVERHANG_AREA_FAIL_MM2`.
+    Fails when one connected region of such faces is larger than
+    :data:`~fabkit.report.limits.OVERHANG_REGION_FAIL_MM2`; smaller ones warn.
     """
     if pm.manifold is None:
         return not_checked("overhang", _NEEDS_SOLID, "mm^2")
@@ -218,17 +219,23 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     extra = dict(steep_area_mm2=float(pm.face_areas[steep].sum()), regions=0)
     if total <= 0:
         msg = f"no face steeper than {limit_deg:.0f} deg from vertical hangs free"
-        return Finding(make_entry("overhang", "pass", 0.0, L.OVERHANG_AREA_FAIL_MM2, "mm^2", msg, **extra), marks)
+        return Finding(make_entry("overhang", "pass", 0.0, L.OVERHANG_REGION_FAIL_MM2, "mm^2", msg, **extra), marks)
     groups = _face_components(pm, bad)
     extra["regions"] = len(groups)
     by_face = dict(zip(steep.tolist(), area.tolist()))
+    region_area = [sum(by_face[f] for f in g.tolist()) for g in groups]
+    order = np.argsort(region_area)[::-1]
+    groups = [groups[i] for i in order]
+    region_area = [region_area[i] for i in order]
+    extra["largest_region_mm2"] = float(region_area[0])
     parts = []
-    for g in groups[:3]:
-        a = sum(by_face[f] for f in g.tolist())
+    for g, a in zip(groups[:3], region_area[:3]):
         zs = pm.triangles[g][:, :, 2]
         centre = (pm.centroids[g] * pm.face_areas[g, None]).sum(axis=0) / pm.face_areas[g].sum()
         parts.append(f"{a:.1f} mm^2 around {fmt_point(centre)} at z {zs.min():.1f}..{zs.max():.1f} mm")
     more = f" and {len(groups) - 3} more regions" if len(groups) > 3 else ""
     msg = f"{total:.1f} mm^2 overhangs steeper than {limit_deg:.0f} deg with nothing below: " + "; ".join(parts) + more
-    status = "fail" if total > L.OVERHANG_AREA_FAIL_MM2 else "warn"
-    return Finding(make_entry("overhang", status, total, L.OVERHANG_AREA_FAIL_MM2, "mm^2", msg, **extra), marks)
+    status = "fail" if region_area[0] > L.OVERHANG_REGION_FAIL_MM2 else "warn"
+    if status == "warn":
+        msg += f" (each under {L.OVERHANG_REGION_FAIL_MM2:.0f} mm^2: it may droop a little)"
+    return Finding(make_entry("overhang", status, total, L.OVERHANG_REGION_FAIL_MM2, "mm^2", msg, **extra), marks)

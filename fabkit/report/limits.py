@@ -28,8 +28,10 @@ CONTACT_LAYER_FRACTION = 0.5
 #: thickness check; fewer thin samples only warn (sharp edges, tips).
 THIN_AREA_FRACTION_FAIL = 0.01
 
-#: Unsupported overhang area (mm^2) a printer bridges without help; more fails.
-OVERHANG_AREA_FAIL_MM2 = 1.0
+#: An unsupported overhang region (mm^2, connected faces) larger than this
+#: fails: about a 3 x 3 mm patch with nothing under it. Smaller ones warn
+#: (a printer droops a little there but carries on).
+OVERHANG_REGION_FAIL_MM2 = 10.0
 
 #: Regions smaller than this (mm^2) in a layer are ignored by the island check
 #: (slicing noise at a tangent plane).
