@@ -61,31 +61,27 @@ def candidate_pairs(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     radius = np.linalg.norm(T - centre[:, None, :], axis=2).max(axis=1)
     lo, hi = T.min(axis=1), T.max(axis=1)
 
-    # Faces much larger than the typical one would inflate the search radius
-    # for all; query them one by one instead.
-    r_cut = max(float(np.quantile(radius, 0.99)) * 1.5, 1e-300)
-    small = np.flatnonzero(radius <= r_cut)
-    big = np.flatnonzero(radius > r_cut)
+    # Faces grouped by size (radius within a factor 2), so that each k-d tree
+    # query uses a radius fitted to the faces it pairs: a few long slivers
+    # do not blow up the search for all.
+    rpos = radius[radius > 0]
+    r0 = float(rpos.min()) if len(rpos) else 1.0
+    level = np.floor(np.log2(np.maximum(radius, r0) / r0)).astype(np.int64)
+    groups = [np.flatnonzero(level == L) for L in np.unique(level)]
+    trees = [cKDTree(centre[g]) for g in groups]
+    rmax = [float(radius[g].max()) for g in groups]
     parts = []
-    if len(small) > 1:
-        tree = cKDTree(centre[small])
-        pr = tree.query_pairs(2.0 * float(radius[small].max()), output_type="ndarray")
-        parts.append(small[pr])
-    if len(big):
-        tree_all = cKDTree(centre)
-        r_max = float(radius.max())
-        for f in big:
-            nb = np.asarray(tree_all.query_ball_point(centre[f], radius[f] + r_max), dtype=np.int64)
-            nb = nb[nb != f]
-            parts.append(np.stack([np.full(len(nb), f), nb], axis=1))
+    for gi, (g, tree) in enumerate(zip(groups, trees)):
+        if len(g) > 1:
+            pr = tree.query_pairs(2.0 * rmax[gi], output_type="ndarray")
+            parts.append(g[pr])
+        for gj in range(gi + 1, len(groups)):
+            sd = tree.sparse_distance_matrix(trees[gj], rmax[gi] + rmax[gj], output_type="ndarray")
+            if len(sd):
+                parts.append(np.stack([g[sd["i"]], groups[gj][sd["j"]]], axis=1))
     if not parts:
         return np.zeros((0, 2), dtype=np.int64)
-    P = np.concatenate(parts).astype(np.int64)
-    P = np.sort(P, axis=1)
-    if len(parts) > 1:
-        m = np.int64(len(F))
-        key = np.unique(P[:, 0] * m + P[:, 1])
-        P = np.stack([key // m, key % m], axis=1)
+    P = np.sort(np.concatenate(parts).astype(np.int64), axis=1)
     a, b = P[:, 0], P[:, 1]
     # Bounding spheres, then boxes.
     keep = np.linalg.norm(centre[a] - centre[b], axis=1) <= radius[a] + radius[b]
@@ -148,7 +144,13 @@ def _cut_interval(T: np.ndarray, d: np.ndarray, D: np.ndarray):
     return t_lo[r, ilo], t_hi[r, ihi], pts[r, ilo], pts[r, ihi]
 
 
-def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps_abs: float):
+def _face_size(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m,) float64: each face's largest bounding-box side."""
+    T = V[F]
+    return (T.max(axis=1) - T.min(axis=1)).max(axis=1)
+
+
+def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps_abs: float, face_size: np.ndarray):
     """Narrow phase on a batch. Returns (hit (p,) bool, point (p, 3) float64).
 
     ``eps_abs``: the coordinates' own rounding; a pair's zero tolerance is
@@ -158,7 +160,7 @@ def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps_abs: float):
     Fa, Fb = F[a], F[b]
     shared = (Fa[:, :, None] == Fb[:, None, :]).sum(axis=(1, 2))
     TA, TB = V[Fa], V[Fb]
-    pair_size = np.maximum(np.ptp(TA, axis=1).max(axis=1), np.ptp(TB, axis=1).max(axis=1))
+    pair_size = np.maximum(face_size[a], face_size[b])
     eps = (eps_abs + _REL_EPS * pair_size)[:, None]
     nA = np.cross(TA[:, 1] - TA[:, 0], TA[:, 2] - TA[:, 0])
     nB = np.cross(TB[:, 1] - TB[:, 0], TB[:, 2] - TB[:, 0])
@@ -253,15 +255,19 @@ def intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, return_points
     F = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
     C = candidate_pairs(V, F)
     eps = _scale_eps(V)
+    size = _face_size(V, F)
     hits, pts = [], []
     for s in range(0, len(C), _BATCH):
         batch = C[s : s + _BATCH]
-        h, p = _test_pairs(V, F, batch, eps)
+        h, p = _test_pairs(V, F, batch, eps, size)
         hits.append(batch[h])
         pts.append(p[h])
     pairs = np.concatenate(hits) if hits else np.zeros((0, 2), dtype=np.int64)
     points = np.concatenate(pts) if pts else np.zeros((0, 3), dtype=np.float64)
     pairs = pairs.astype(np.int64).reshape(-1, 2)
+    points = points.reshape(-1, 3)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    pairs, points = pairs[order], points[order]
     if return_points:
         return pairs, points.reshape(-1, 3)
     return pairs
@@ -291,10 +297,11 @@ def pairs_between(
     C = candidate_pairs(V, F)
     C = C[(C[:, 0] < len(Fa)) & (C[:, 1] >= len(Fa))]
     eps = _scale_eps(V)
+    size = _face_size(V, F)
     out = []
     for s in range(0, len(C), _BATCH):
         batch = C[s : s + _BATCH]
-        h, _ = _test_pairs(V, F, batch, eps)
+        h, _ = _test_pairs(V, F, batch, eps, size)
         out.append(batch[h])
     P = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.int64)
     P = P.astype(np.int64).reshape(-1, 2)
