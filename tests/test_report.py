@@ -179,3 +179,17 @@ def test_values_read_as_people_write_them():
     assert fmt_value(3725.0, "s") == "1 h 02 min"
     assert fmt_value(0.00123, "relative") == "0.123 %"
     assert fmt_value(None, "mm") == "-"
+
+
+def test_recentring_a_half_plane_region_is_an_isometry():
+    from fabkit.hyperbolic.models import halfplane_distance, poincare_distance
+
+    rng = np.random.default_rng(5)
+    uv = np.c_[rng.uniform(0.0, 2 * np.pi, 50), rng.uniform(0.6, 8.0, 50)]
+    xy, _ = render.to_disk(uv, "upper_half_plane", recentre=True)
+    z = xy[:, 0] + 1j * xy[:, 1]
+    w = uv[:, 0] + 1j * uv[:, 1]
+    i, j = np.triu_indices(50, 1)
+    np.testing.assert_allclose(poincare_distance(z[i], z[j]), halfplane_distance(w[i], w[j]), rtol=1e-9)
+    centre, _ = render.to_disk(np.array([[np.pi, np.sqrt(0.6 * 8.0)], [0.0, 0.6], [2 * np.pi, 8.0]]), "upper_half_plane", recentre=True)
+    np.testing.assert_allclose(centre[0], [0.0, 0.0], atol=1e-12)  # the middle of the band goes to the disk's centre

@@ -138,8 +138,19 @@ def render_residual(positions: np.ndarray, faces: np.ndarray, edges: np.ndarray,
     return _shot(pl)
 
 
-def to_disk(uv: np.ndarray, model: str) -> tuple[np.ndarray, str]:
+def to_disk(uv: np.ndarray, model: str, recentre: bool = False) -> tuple[np.ndarray, str]:
     """Drawing coordinates of the intrinsic mesh.
+
+    Parameters
+    ----------
+    uv : (n, 2) float64
+        Coordinates in ``model``.
+    model : str
+    recentre : bool
+        For ``upper_half_plane``, first apply the isometry
+        ``z -> (z - x0) / s`` (``x0`` the middle of the x range, ``s`` the
+        geometric mean of the y range), so that the region sits around the
+        disk's centre instead of crowding its rim; the picture stays exact.
 
     Returns
     -------
@@ -154,11 +165,15 @@ def to_disk(uv: np.ndarray, model: str) -> tuple[np.ndarray, str]:
     if model == "upper_half_plane":
         from fabkit.hyperbolic.models import halfplane_to_poincare
 
-        z = halfplane_to_poincare(uv[:, 0] + 1j * uv[:, 1])
-        z = np.asarray(z)
-        if np.iscomplexobj(z):
-            return np.stack([z.real, z.imag], axis=1), "Poincare disk (from the upper half-plane)"
-        return np.asarray(z, dtype=np.float64).reshape(-1, 2), "Poincare disk (from the upper half-plane)"
+        w = uv[:, 0] + 1j * uv[:, 1]
+        if recentre and len(uv):
+            x0 = 0.5 * (uv[:, 0].min() + uv[:, 0].max())
+            ylo, yhi = max(float(uv[:, 1].min()), 1e-300), float(uv[:, 1].max())
+            w = (w - x0) / np.sqrt(ylo * yhi)
+        z = np.asarray(halfplane_to_poincare(w))
+        if not np.iscomplexobj(z):
+            z = z.reshape(-1, 2) @ np.array([1.0, 1j])
+        return np.stack([z.real, z.imag], axis=1), "Poincare disk (from the upper half-plane)"
     return uv, f"{model.replace('_', ' ')} (model coordinates)"
 
 
@@ -178,7 +193,7 @@ def render_model(uv: np.ndarray, model: str, edges: np.ndarray, edge_residual: n
     edge_residual : (e,) float64, optional
     """
     pv = _pv()
-    xy, title = to_disk(uv, model)
+    xy, title = to_disk(uv, model, recentre=True)
     pts = np.column_stack([xy, np.zeros(len(xy))])
     e = np.asarray(edges, dtype=np.int64)
     if len(e):
