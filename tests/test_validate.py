@@ -236,3 +236,34 @@ def test_thin_struts_are_not_held_to_the_wall_limit():
     assert th["status"] == "fail"
     # across a 12-gon of circumradius 0.3 the wall is between the flat-to-flat 0.6 cos(15 deg) and 0.6 mm
     assert 0.6 * np.cos(np.radians(15.0)) - 1e-4 <= th["value"] <= 0.6 + 1e-4
+
+
+def test_checks_that_do_not_pass_name_the_recipe_key_that_helps():
+    v, f = S.thin_wall(wall=0.3)
+    ins, _ = inputs_for(Solid(v, f))
+    art = stage.run(params(renders=False), ins, NullProgress())
+    by = {c["name"]: c for c in art.info["checks"]}
+    assert "thicken.thickness_mm" in by["thickness"]["hint"]
+    assert "hint" not in by["solid"]
+    from fabkit.report.html import render_html
+    from fabkit.report.summary import summary_rows
+
+    page = render_html({"checks": art.info["checks"], "ok": art.info["ok"]}, {})
+    assert "hint: raise thicken.thickness_mm" in page
+    assert any("hint: raise thicken.thickness_mm" in r[3] for r in summary_rows(art.info))
+
+
+def test_every_recipe_key_a_hint_names_exists():
+    import re
+
+    from fabkit.report.validate import RECIPE_HINTS
+    from fabkit.stages import BY_NAME
+
+    keys = {k for hint in RECIPE_HINTS.values() for k in re.findall(r"\b([a-z]+(?:\.[a-z_]+)+)\b", hint)}
+    assert len(keys) >= 10
+    for key in keys:
+        stage_name, *path = key.split(".")
+        model = BY_NAME[stage_name].module.Section
+        for part in path:
+            assert part in model.model_fields, f"{key}: no {part!r} in {model.__name__}"
+            model = model.model_fields[part].annotation

@@ -55,6 +55,8 @@ figcaption{color:#555;font-size:.9em;max-width:50em}
 table.info td:first-child{color:#555;white-space:nowrap}
 pre{background:#f7f7f7;padding:.8em;overflow:auto;font-size:.85em}
 footer{color:#888;font-size:.85em;margin-top:3em}
+.hint{color:#555;font-style:italic}
+summary{cursor:pointer}summary h3{display:inline}
 """
 
 
@@ -103,7 +105,9 @@ def _checks_table(checks: list[dict]) -> str:
         rows.append(
             f"<tr class='{_e(status)}'><td class='status'>{_e(status)}</td><td>{_e(c.get('name', ''))}</td>"
             f"<td class='num'>{_e(fmt_value(c.get('value'), unit))}</td><td class='num'>{_e(fmt_value(c.get('limit'), unit))}</td>"
-            f"<td>{_e(c.get('message', ''))}</td></tr>"
+            f"<td>{_e(c.get('message', ''))}"
+            + (f"<br><span class='hint'>hint: {_e(c['hint'])}</span>" if c.get("hint") else "")
+            + "</td></tr>"
         )
     rows.append("</tbody></table>")
     return "\n".join(rows)
@@ -171,7 +175,11 @@ def render_html(report: dict, images: dict[str, bytes]) -> str:
             if not shown:
                 parts.append("<h2>Stages</h2>")
                 shown = True
-            parts.append(f"<section id='stage-{_e(key)}'><h3>{_e(caption)}</h3>{_info_table(report[key])}</section>")
+            opened = " open" if key in ("print", "validate") else ""
+            parts.append(
+                f"<section id='stage-{_e(key)}'><details{opened}><summary><h3>{_e(caption)}</h3></summary>"
+                f"{_info_table(report[key])}</details></section>"
+            )
     for key in ("mesh", "printer", "material"):
         if isinstance(report.get(key), dict):
             parts.append(f"<section id='{_e(key)}'><h3>{_e(key.capitalize())}</h3>{_info_table(report[key])}</section>")

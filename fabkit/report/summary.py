@@ -50,14 +50,17 @@ def verdict(report: dict) -> str:
 
 
 def summary_rows(report: dict) -> list[tuple[str, str, str, str]]:
-    """``(status, check, value, message)`` per check, in report order."""
+    """``(status, check, value, message)`` per check, in report order; a hint follows the message."""
     rows = []
     for c in report.get("checks", []):
-        rows.append((c.get("status", "?"), c.get("name", "?"), fmt_value(c.get("value"), c.get("unit", "")), c.get("message", "")))
+        message = c.get("message", "")
+        if c.get("hint"):
+            message += f" (hint: {c['hint']})"
+        rows.append((c.get("status", "?"), c.get("name", "?"), fmt_value(c.get("value"), c.get("unit", "")), message))
     return rows
 
 
-def summary_table(report: dict, max_message: int = 110):
+def summary_table(report: dict, max_message: int = 160):
     """A rich Table of the checks, titled with the verdict."""
     from rich.table import Table
     from rich.text import Text

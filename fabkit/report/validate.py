@@ -16,6 +16,28 @@ import numpy as np
 from fabkit.artifact import Artifact
 
 
+#: What to change in the recipe when a check does not pass (shown with the message).
+RECIPE_HINTS: dict[str, str] = {
+    "solid": "the thickened solid is broken: report it, or try thicken.rim: flat",
+    "intersections": "the surface crosses itself at print scale: raise embed.clearance_mm or embed.repulsion, or lower thicken.thickness_mm",
+    "degenerate": "lower simplify.max_faces or set simplify.tolerance_mm",
+    "thickness": "raise thicken.thickness_mm (or validate.printer.min_wall_mm if your printer manages thinner walls)",
+    "overhang": "support.supports: auto (or lower support.spacing_mm), or support.orient: auto",
+    "islands": "support.supports: auto, or support.orient: auto",
+    "fit": "lower thicken.size_mm, or set validate.printer.bed_mm to your bed",
+    "stability": "support.base: plate (or a wider support.foot_diameter_mm)",
+    "fidelity": "lower embed.tolerance.rms, raise embed.max_iterations or embed.time_limit_s",
+    "slicer": "open the STL in PrusaSlicer to see why it refuses it",
+}
+
+
+def add_hints(checks: list[dict]) -> None:
+    """Give every check that does not pass the recipe key that helps (``hint``)."""
+    for c in checks:
+        if c["status"] != "pass" and c["name"] in RECIPE_HINTS and not c["message"].startswith("not checked"):
+            c["hint"] = RECIPE_HINTS[c["name"]]
+
+
 def print_mesh(solid) -> "PrintMesh":
     """The support stage's solid as a PrintMesh, strut vertices as anchors.
 
@@ -90,6 +112,7 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
         found, surface, embed, res = _fidelity(inputs)
         checks.append(found.entry)
     ok = all(c["status"] != "fail" for c in checks)
+    add_hints(checks)
 
     mat_info: dict[str, Any] = dict(material)
     for c in checks:
