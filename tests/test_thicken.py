@@ -45,10 +45,10 @@ def test_flat_patch_volume_and_walls():
 def test_round_rim_adds_half_cylinder():
     V, F = height_field(np.linspace(0, 10, 21), np.linspace(0, 6, 13), lambda x, y: 0 * x)
     sol = _solid(V, F, rim="round")
-    # A polygonal half-disk of 6 segments per unit of boundary, swept along the 32 mm rim
+    # A polygonal half-disk of 8 segments per unit of boundary, swept along the 32 mm rim
     # (corners add wedges that this leaves out: compare loosely).
     r = T_MM / 2
-    half_polygon = 0.5 * 6 * r * r * np.sin(np.pi / 6) * 2 / 2
+    half_polygon = 0.5 * 8 * r * r * np.sin(np.pi / 8)  # 8 segments of the half-disk
     expected = 60.0 * T_MM + half_polygon * 32.0
     np.testing.assert_allclose(sol.info["volume_mm3"], expected, rtol=0.03)
     assert inspect_solid(sol.vertices, sol.faces).ok
@@ -89,17 +89,7 @@ def test_ridge_tighter_than_half_the_wall():
     assert rep.ok, rep
     assert sol.info["moved_vertices"] > 0
     walls, _ = inward_thickness(sol.vertices, sol.faces, samples=1000)
-    # Measured: 1st percentile about 0.9 t, minimum about 0.8 t where the split changes.
-    assert np.quantile(walls, 0.02) >= 0.9 * T_MM
-    assert walls.min() >= 0.75 * T_MM
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="sheets lean where the wall moves to one side; walls there measure ~0.8 t")
-def test_ridge_walls_never_under_ninety_percent():
-    V, F = ridge()
-    sol = _solid(V, F, rim="round")
-    walls, _ = inward_thickness(sol.vertices, sol.faces, samples=1000)
+    # Measured on 10 000 rays: minimum 0.91 t, 1st percentile 0.98 t.
     assert walls.min() >= 0.9 * T_MM
 
 

@@ -12,10 +12,13 @@ Symmetric offsets (alpha = 1/2) are only valid where the surface's
 curvature radius exceeds T/2 on both sides. Where an offset sheet folds over
 (an offset triangle turns over against its face) or the shell
 self-intersects (found by :func:`fabkit.fab.intersect.intersecting_pairs`),
-the wall is moved to the other side: alpha shrinks at the vertices of a bad
-outer face and grows at those of a bad inner face, and the split is
-smoothed over the neighbours. The total stays T, so the wall stays as thick
-as asked. This always has a solution on a smooth surface of curvature -1/s^2
+the wall is moved to the other side: alpha's upper bound shrinks at the
+vertices of a bad outer face and its lower bound grows at those of a bad
+inner face, and alpha is refitted as a smooth field within the bounds
+(screened-Poisson smoothing over ``SMOOTH_WIDTH`` walls). Where alpha
+changes, both sheets lean by the same angle beta and the wall between them
+thins to T cos beta, so T is lengthened by 1 / cos beta there (at most
+``TILT_CAP``). The wall thus stays as thick as asked. This always has a solution on a smooth surface of curvature -1/s^2
 at scale s mm: the principal curvature radii satisfy r1 r2 = s^2, so
 r1 + r2 >= 2 s, and the wall fits whenever 2 s > T. Crumpled places where
 both sheets fold (or far parts of the surface closer than the wall) are
@@ -43,11 +46,15 @@ FOLD_RATIO = 0.3
 #: Factor applied to a folding sheet's share of the wall each round.
 SHIFT = 0.7
 
+#: Lengthen the wall where the sheets lean (see _tilt_factor), at most by TILT_CAP.
+TILT = True
+TILT_CAP = 1.5
+
 #: Changes of the split spread over this many wall thicknesses.
-SMOOTH_WIDTH = 1.0
+SMOOTH_WIDTH = 2.0
 
 #: Segments of a round rim's half-circle.
-RIM_SEGMENTS = 6
+RIM_SEGMENTS = 8
 
 
 class ThickenError(ValueError):
@@ -155,7 +162,7 @@ def _tilt_factor(V, F, fn, area, h, n_vertices: int) -> np.ndarray:
     out = np.ones(n_vertices)
     for k in range(3):
         np.maximum.at(out, F[:, k], factor_f)
-    return np.minimum(out, MITRE_CAP)
+    return out
 
 
 class _Smoother:
@@ -292,6 +299,9 @@ def thicken_offset(
         if smoother is None:
             smoother = _Smoother(A, SMOOTH_WIDTH * t / max(edge, 1e-12))
         alpha = _fit_within(smoother, lo, hi)
+        if TILT:
+            tilt = _tilt_factor(V, F, fn, area, alpha * total, n)
+            total = t * mitre * np.clip(smoother(tilt), 1.0, TILT_CAP)
     else:
         raise ThickenError(
             f"the offset sheets still fold or cross after {max_rounds} rounds "
