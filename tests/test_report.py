@@ -193,3 +193,22 @@ def test_recentring_a_half_plane_region_is_an_isometry():
     np.testing.assert_allclose(poincare_distance(z[i], z[j]), halfplane_distance(w[i], w[j]), rtol=1e-9)
     centre, _ = render.to_disk(np.array([[np.pi, np.sqrt(0.6 * 8.0)], [0.0, 0.6], [2 * np.pi, 8.0]]), "upper_half_plane", recentre=True)
     np.testing.assert_allclose(centre[0], [0.0, 0.0], atol=1e-12)  # the middle of the band goes to the disk's centre
+
+
+def test_renders_need_no_display(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "XAUTHORITY")}
+    code = (
+        "from fabkit.report import render, specimens as S\n"
+        "from fabkit.report.meshdata import PrintMesh\n"
+        "import sys\n"
+        "png = render.render_print_views(PrintMesh(*S.box()), {})['print']\n"
+        "sys.stdout.buffer.write(png)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, timeout=120, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr.decode()[-500:]
+    img = decode(out.stdout)
+    assert img.shape == (450, 1200, 3) and np.mean(np.any(img < 250, axis=2)) > 0.05
