@@ -170,10 +170,15 @@ def near_anchor(pm: PrintMesh, points: np.ndarray, layer_mm: float) -> np.ndarra
     reach = float(pm.anchor_reach_mm)
     anchors = np.asarray(pm.anchors, dtype=np.float64).reshape(-1, 3)
     tree = cKDTree(anchors[:, :2])
-    for i, near in enumerate(tree.query_ball_point(points[:, :2], reach)):
-        if near:
-            dz = points[i, 2] - anchors[near, 2]
-            out[i] = bool(np.any((dz >= -layer_mm) & (dz <= reach)))
+    near = tree.query_ball_point(points[:, :2], reach)
+    counts = np.fromiter((len(n) for n in near), dtype=np.int64, count=len(points))
+    if counts.sum() == 0:
+        return out
+    owner = np.repeat(np.arange(len(points)), counts)
+    which = np.fromiter((j for n in near for j in n), dtype=np.int64, count=int(counts.sum()))
+    dz = points[owner, 2] - anchors[which, 2]
+    ok = (dz >= -layer_mm) & (dz <= reach)
+    out[np.unique(owner[ok])] = True
     return out
 
 
