@@ -113,3 +113,22 @@ def test_a_model_in_metres_gets_a_units_hint(tmp_path):
     report = check_file(write(tmp_path, "metres.stl", (v, f)))
     fit = {c["name"]: c for c in report["checks"]}["fit"]
     assert fit["status"] == "warn" and "metres or inches" in fit["message"]
+
+
+@pytest.mark.parametrize("name, code", [("box.stl", 0), ("mushroom.stl", 1), ("notes.txt", 2)])
+def test_fabkit_check_exit_codes(tmp_path, name, code):
+    import subprocess
+    import sys
+
+    if name == "notes.txt":
+        path = tmp_path / name
+        path.write_text("not a mesh\n")
+    else:
+        path = write(tmp_path, name, getattr(S, name[:-4])())
+    out = subprocess.run([sys.executable, "-m", "fabkit", "check", str(path)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == code, out.stdout + out.stderr
+    if code == 2:
+        lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+        assert len(lines) == 1 and "not a mesh" in lines[0]
+    else:
+        assert ("not printable" in out.stdout) == (code == 1)
