@@ -258,3 +258,53 @@ def test_a_small_ledge_warns_and_a_large_one_fails(side, status):
     np.testing.assert_allclose(over["value"], (side - 0.5) * side, rtol=1e-6)  # the ledge's underside outside the wall
     assert "z 5.0..5.0" in over["message"]
     assert failing(checks) == ({"overhang"} if status == "fail" else set())
+
+
+def _mutilated_sphere():
+    import manifold3d as m3
+
+    mesh = m3.Manifold.sphere(10.0, 48).translate((0.0, 0.0, 10.0)).to_mesh()
+    v = np.asarray(mesh.vert_properties)[:, :3].astype(float)
+    f = np.asarray(mesh.tri_verts).astype(np.int64)
+    keep = np.ones(len(f), dtype=bool)
+    keep[::97] = False  # scattered holes
+    g = f[keep].copy()
+    g[5] = g[5, ::-1]  # and one face wound the wrong way
+    return v, g
+
+
+@pytest.mark.parametrize("make", [S.box, S.open_box, S.overlapping, S.mushroom, _mutilated_sphere])
+def test_solid_agrees_with_trimesh(make):
+    import trimesh
+
+    v, f = make()
+    found = check_solid(PrintMesh(v, f), FDM).entry
+    tm = trimesh.Trimesh(v, f, process=False)
+    assert (found["open_edges"] == 0 and found["nonmanifold_edges"] == 0) == tm.is_watertight
+    assert (found["inconsistent_edges"] == 0) == tm.is_winding_consistent
+    if tm.is_watertight:  # an open mesh's volume depends on the origin (trimesh falls back to another figure)
+        np.testing.assert_allclose(found["volume_mm3"], tm.volume, rtol=1e-9, atol=1e-9)
+    assert found["bodies"] == len(tm.split(only_watertight=False))
+    if tm.is_volume:
+        from fabkit.report.check_placement import centre_of_mass
+
+        np.testing.assert_allclose(centre_of_mass(PrintMesh(v, f)), tm.center_mass, atol=1e-9)
+
+
+@pytest.mark.skipif(__import__("shutil").which("prusa-slicer") is None, reason="prusa-slicer not on PATH")
+@pytest.mark.parametrize("make", [S.box, S.open_box, S.overlapping])
+def test_solid_agrees_with_prusaslicer_info(tmp_path, make):
+    import re
+    import subprocess
+
+    from fabkit.io.stl import write_stl
+
+    v, f = make()
+    path = tmp_path / "model.stl"
+    write_stl(path, v, f)
+    info = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120).stdout
+    found = check_solid(PrintMesh(v, f), FDM).entry
+    assert ("manifold = yes" in info) == (found["open_edges"] == 0 and found["nonmanifold_edges"] == 0)
+    assert int(re.search(r"number_of_parts\s*=\s*(\d+)", info).group(1)) == found["bodies"]
+    m = re.search(r"open_edges\s*=\s*(\d+)", info)
+    assert (int(m.group(1)) if m else 0) == found["open_edges"]
