@@ -44,42 +44,52 @@ def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.n
     return np.linalg.norm(p - q, axis=1)
 
 
-def points_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 16) -> np.ndarray:
+def points_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, k: int = 8) -> np.ndarray:
     """(s,) float64: exact distance from each point to the mesh.
 
-    The ``k`` triangles with the nearest centroids are tried first; a point
+    Triangles are grouped by size (radius within a factor 2). In each group
+    the ``k`` triangles with the nearest centroids are tried first; a point
     whose answer could still be beaten by a triangle further down the list
-    (its k-th centroid is closer than the distance found plus the largest
-    triangle's radius) is retried with twice as many, until none can.
+    (its k-th centroid is closer than the distance found plus the group's
+    largest radius) is retried with twice as many, until none can.
     """
     from scipy.spatial import cKDTree
 
     P = np.asarray(points, np.float64).reshape(-1, 3)
     T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
-    if len(T) == 0:
-        return np.full(len(P), np.inf)
-    centre = T.mean(axis=1)
-    r_max = float(np.linalg.norm(T - centre[:, None, :], axis=2).max())
-    tree = cKDTree(centre)
     best = np.full(len(P), np.inf)
-    todo = np.arange(len(P))
-    while len(todo):
-        kk = int(min(k, len(T)))
-        dist, idx = tree.query(P[todo], k=kk)
-        dist = dist.reshape(len(todo), kk)
-        idx = idx.reshape(len(todo), kk)
-        for col in range(kk):
-            tri = T[idx[:, col]]
-            best[todo] = np.minimum(best[todo], point_triangle_distance(P[todo], tri[:, 0], tri[:, 1], tri[:, 2]))
-        if kk >= len(T):
-            break
-        todo = todo[dist[:, -1] < best[todo] + r_max]
-        k *= 2
+    if len(T) == 0 or len(P) == 0:
+        return best
+    centre = T.mean(axis=1)
+    radius = np.linalg.norm(T - centre[:, None, :], axis=2).max(axis=1)
+    r0 = max(float(radius[radius > 0].min()) if np.any(radius > 0) else 1.0, 1e-300)
+    level = np.floor(np.log2(np.maximum(radius, r0) / r0)).astype(np.int64)
+    for L in np.unique(level):
+        g = np.flatnonzero(level == L)
+        Tg = T[g]
+        r_max = float(radius[g].max())
+        tree = cKDTree(centre[g])
+        todo = np.arange(len(P))
+        kk = int(min(k, len(g)))
+        while len(todo):
+            dist, idx = tree.query(P[todo], k=kk)
+            dist = dist.reshape(len(todo), kk)
+            idx = idx.reshape(len(todo), kk)
+            # A group can only help points whose nearest centroid is within best + r_max.
+            useful = dist[:, 0] < best[todo] + r_max
+            todo, dist, idx = todo[useful], dist[useful], idx[useful]
+            for col in range(kk):
+                tri = Tg[idx[:, col]]
+                best[todo] = np.minimum(best[todo], point_triangle_distance(P[todo], tri[:, 0], tri[:, 1], tri[:, 2]))
+            if kk >= len(g):
+                break
+            todo = todo[dist[:, -1] < best[todo] + r_max]
+            kk = int(min(2 * kk, len(g)))
     return best
 
 
 def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
-    """(count + m', 3) float64: area-weighted random points on the mesh, plus every vertex."""
+    """(count + k, 3) float64: area-weighted random points on the mesh, plus up to ``count`` of its vertices."""
     rng = np.random.default_rng(seed)
     V = np.asarray(vertices, np.float64)
     T = V[np.asarray(faces, np.int64)]
@@ -91,11 +101,14 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, count: int, seed: in
     flip = r1 + r2 > 1
     r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
     pts = T[f, 0] + (T[f, 1] - T[f, 0]) * r1[:, None] + (T[f, 2] - T[f, 0]) * r2[:, None]
-    return np.concatenate([pts, V[np.unique(faces)]])
+    used = np.unique(faces)
+    if len(used) > count:
+        used = rng.choice(used, size=count, replace=False)
+    return np.concatenate([pts, V[used]])
 
 
-def hausdorff(va, fa, vb, fb, samples: int = 20000) -> float:
-    """Largest distance, either way, between two meshes, from sampled points and all vertices (mm if they are)."""
+def hausdorff(va, fa, vb, fb, samples: int = 10000) -> float:
+    """Largest distance, either way, between two meshes, from sampled points and vertices (mm if they are)."""
     pa = sample_surface(va, fa, samples, seed=1)
     pb = sample_surface(vb, fb, samples, seed=2)
     return float(max(points_to_mesh(pa, vb, fb).max(initial=0.0), points_to_mesh(pb, va, fa).max(initial=0.0)))
