@@ -212,3 +212,17 @@ def test_renders_need_no_display(tmp_path):
     assert out.returncode == 0, out.stderr.decode()[-500:]
     img = decode(out.stdout)
     assert img.shape == (450, 1200, 3) and np.mean(np.any(img < 250, axis=2)) > 0.05
+
+
+def test_huge_prints_are_decimated_for_drawing_but_keep_their_marks(monkeypatch):
+    from fabkit.report.checks import run_checks
+    from fabkit.report.limits import resolve_material, resolve_printer
+    from fabkit.report.meshdata import PrintMesh
+
+    pm = PrintMesh(*S.mushroom())
+    printer = resolve_printer()
+    run = run_checks(pm, printer, resolve_material())
+    monkeypatch.setattr(render, "DRAW_MAX_FACES", len(pm.faces) // 4)
+    img = decode(render.render_print_views(pm, run.marks, printer)["print"])
+    assert hue_fraction(img, render.COLOURS["overhang"]) > 0.005
+    assert np.mean(np.any(img < 250, axis=2)) > 0.05
