@@ -318,3 +318,50 @@ def test_prusaslicer_slices_a_supported_print(tmp_path):
     layer = float(re.search(r"^; layer_height = ([0-9.]+)", text, flags=re.M).group(1))
     height = s.info["extents_mm"][2]
     assert abs(text.count(";LAYER_CHANGE") - height / layer) <= 2  # every layer of the print is sliced
+
+
+@pytest.mark.parametrize("bottom,z_bottom", [("bed", 0.0), ("base", 2.0), ("model", 3.0)])
+@pytest.mark.parametrize("z_top", [0.3, 1.0, 4.0, 20.0])
+def test_strut_profile_is_a_proper_outline(bottom, z_bottom, z_top):
+    """Revolved, the outline is one solid whose volume matches Pappus' theorem."""
+    import manifold3d as m
+
+    from fabkit.fab.struts import strut_profile, strut_solid
+
+    z_top = z_bottom + z_top
+    so = StrutOptions(circular_segments=64)
+    prof = strut_profile(z_top, z_bottom, bottom, so)
+    assert (prof[:, 0] >= 0).all()
+    x, y = prof[:, 0], prof[:, 1]
+    signed = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    assert signed > 0  # counter-clockwise
+    cx = np.sum((x + np.roll(x, -1)) * (x * np.roll(y, -1) - np.roll(x, -1) * y)) / (6 * signed)
+    solid = strut_solid(np.array([1.0, 2.0, z_top]), z_bottom, bottom, so)
+    assert solid.status() == m.Error.NoError and len(solid.decompose()) == 1
+    polygon = 0.5 * 64 * np.sin(2 * np.pi / 64) / np.pi  # 64-gon against the circle
+    assert solid.volume() == pytest.approx(2 * np.pi * cx * signed * polygon, rel=2e-3)
+    lo = solid.bounding_box()
+    assert lo[5] == pytest.approx(z_top + 0.5 * so.tip_mm)  # the tip sinks half its diameter in
+    if bottom == "bed":
+        assert lo[2] == 0.0
+
+
+def test_inside_polygons_even_odd():
+    from fabkit.fab.base import inside_polygons
+
+    outer = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    hole = np.array([[3, 3], [3, 7], [7, 7], [7, 3]], float)
+    pts = np.array([[1, 1], [5, 5], [9, 5], [11, 5], [-1, -1], [5, 2.9]])
+    np.testing.assert_array_equal(inside_polygons(pts, [outer, hole]), [True, False, True, False, False, True])
+
+
+def test_struts_beside_a_pedestal_foot_stay_clear_of_it(mushroom):
+    """A foot on the bed must not share the pedestal foot's bottom plane: struts there move off it."""
+    bo = BaseOptions(foot_diameter_mm=24.0)  # the cap (radius 15) reaches 3 mm past the foot
+    s = stand(mushroom, StandOptions(base="pedestal", supports="auto", orient="none", base_options=bo))
+    check_body(s)
+    assert s.info["supports_landing"]["bed"] > 0
+    strut = s.face_labels == s.info["label_names"].index("supports")
+    on_bed = strut[:, None] & (s.vertices[s.faces][..., 2] == 0.0)
+    r = np.linalg.norm(s.vertices[s.faces][on_bed][:, :2] - np.array(s.info["base"]["column_xy_mm"]), axis=1)
+    assert len(r) and r.min() > 12.0  # no strut foot within the pedestal's foot (radius 12)

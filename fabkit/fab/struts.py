@@ -40,7 +40,7 @@ class StrutOptions:
     pillar_mm: float = 1.0
     spacing_mm: float = 4.0
     head_mm: float = 1.5
-    min_gap_mm: float = 0.4
+    min_gap_mm: float = 0.1
     max_struts: int = 1000
     circular_segments: int = 8
 
@@ -146,14 +146,15 @@ def support_points(
     F = np.asarray(faces, np.int64)
     area, normals = face_areas_normals(V, F)
     floor = (rest_z_mm if rest_z_mm is not None else -np.inf) + options.min_gap_mm
-    down = overhang_mask(normals[:, 2], options.overhang_deg) & (V[F, 2].min(axis=1) > floor)
+    down = overhang_mask(normals[:, 2], options.overhang_deg) & (V[F, 2].max(axis=1) > floor)
     idx = np.flatnonzero(down)
     pts, kinds, weight = [], [], []
     s = options.spacing_mm
     samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=s)
+    free = samples[:, 2] > floor
     if exclude is not None and len(samples):
-        free = ~np.asarray(exclude(samples), dtype=bool)
-        samples, sample_area = samples[free], sample_area[free]
+        free &= ~np.asarray(exclude(samples), dtype=bool)
+    samples, sample_area = samples[free], sample_area[free]
     if len(samples):
         cell = np.floor(samples / s).astype(np.int64)
         _, group = np.unique(cell, axis=0, return_inverse=True)
@@ -250,7 +251,9 @@ def strut_profile(
             [(r_pil, z_low)] if z_low < z_head - 1e-6 else []
         )
     upper = [(r_pil, z_head), (r_tip, z_top + depth), (0.0, z_top + depth)]
-    return np.array(lower + upper, dtype=np.float64)
+    prof = np.array(lower + upper, dtype=np.float64)
+    step = np.linalg.norm(np.diff(prof, axis=0, append=prof[:1]), axis=1)
+    return prof[step > 1e-6]  # no repeated corner (a strut too short for its foot or head)
 
 
 def strut_solid(

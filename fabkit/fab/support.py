@@ -248,7 +248,7 @@ def _land(model, plan: BasePlan, p: np.ndarray, so: StrutOptions) -> Strut | Non
         if bh:
             z_base = max(h.position[2] for h in bh)
     if z_model > max(z_base, 0.0):
-        if p[2] - z_model < so.min_gap_mm + so.tip_mm:
+        if p[2] - z_model < so.min_gap_mm:
             return None  # the model below is close enough to bridge
         return Strut(p, float(z_model), "model")
     if z_base > -np.inf:
