@@ -127,3 +127,34 @@ def test_paint_codes_of_many_extruders():
     from fabkit.io.threemf import _paint_code
 
     assert [_paint_code(k) for k in (1, 2, 3, 4, 15)] == ["4", "8", "0C", "1C", "CC"]
+
+
+@slicer
+def test_supported_print_keeps_its_regions(tmp_path):
+    """The support stage's output (model regions, base, struts) as 3MF: one manifold part, four colours."""
+    import manifold3d as m
+
+    from fabkit.fab.support import StandOptions, stand
+    from fabkit.mesh import Solid
+
+    cap = m.Manifold.cylinder(2, 8, 8, 32).translate((0, 0, 6))
+    stem = m.Manifold.cylinder(7, 2.5, 2.5, 24)
+    me = (cap + stem).to_mesh()
+    V = np.asarray(me.vert_properties, np.float64)[:, :3]
+    F = np.asarray(me.tri_verts, np.int64)
+    labels = (V[F].mean(axis=1)[:, 2] > 6.5).astype(np.int32)
+    s = stand(Solid(V, F, labels, {"label_names": ["stem", "cap"]}), StandOptions(base="plate", orient="none"))
+    names = s.info["label_names"]
+    assert names == ["stem", "cap", "base", "supports"]
+    src, dst = tmp_path / "p.3mf", tmp_path / "rt.3mf"
+    src.write_bytes(threemf_bytes(s.vertices, s.faces, s.face_labels, names))
+    out = subprocess.run(["prusa-slicer", "--info", str(src)], capture_output=True, text=True, timeout=120)
+    info = dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
+    assert info["manifold"] == "yes" and int(info["number_of_parts"]) == 1
+    out = subprocess.run(
+        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', zipfile.ZipFile(dst).read("3D/3dmodel.model").decode()))
+    counts = np.bincount(s.face_labels, minlength=4)
+    assert painted == {"4": counts[0], "8": counts[1], "0C": counts[2], "1C": counts[3]}

@@ -41,7 +41,7 @@ class StrutOptions:
     spacing_mm: float = 4.0
     head_mm: float = 1.5
     min_gap_mm: float = 0.1
-    max_struts: int = 1000
+    max_struts: int = 3000
     circular_segments: int = 8
 
 

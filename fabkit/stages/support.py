@@ -60,7 +60,7 @@ class Section(SectionModel):
     tip_mm: float = Field(0.4, gt=0, le=5, description="strut tip diameter where it touches the model, mm")
     pillar_mm: float = Field(1.0, gt=0, le=10, description="strut pillar diameter, mm")
     spacing_mm: float = Field(4.0, gt=0.5, le=100, description="distance between struts under an overhang, mm")
-    max_struts: int = Field(1000, ge=0, le=20000, description="most struts added (the lowest points first)")
+    max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 
 
 def params(recipe) -> dict:
