@@ -308,3 +308,10 @@ def test_solid_agrees_with_prusaslicer_info(tmp_path, make):
     assert int(re.search(r"number_of_parts\s*=\s*(\d+)", info).group(1)) == found["bodies"]
     m = re.search(r"open_edges\s*=\s*(\d+)", info)
     assert (int(m.group(1)) if m else 0) == found["open_edges"]
+
+
+def test_a_wall_exactly_at_the_limit_passes():
+    checks, _ = statuses(*S.thin_wall(wall=0.8))
+    assert checks["thickness"]["status"] == "pass", checks["thickness"]["message"]
+    checks, _ = statuses(*S.thin_wall(wall=0.78))
+    assert checks["thickness"]["status"] == "fail"

@@ -21,6 +21,10 @@ from fabkit.report.result import Finding, make_entry, not_checked
 
 _NEEDS_SOLID = "the mesh is not a closed solid (see the solid check)"
 
+#: A wall within this fraction under the limit is at the limit: a print made
+#: exactly ``min_wall_mm`` thick measures a hair under it in float32.
+WALL_TOLERANCE = 0.01
+
 #: Thickness rays look this many times the wall limit deep (at least 5 mm);
 #: walls beyond are reported as "at least" that.
 THICK_ENOUGH_FACTOR = 8.0
@@ -102,8 +106,8 @@ def check_thickness(pm: PrintMesh, printer: dict, samples: int = L.THICKNESS_SAM
     # the limits matter; a ray that meets nothing within ``reach`` is a thick wall.
     reach = max(THICK_ENOUGH_FACTOR * max(min_wall, two_widths), 5.0)
     wall = ray_distances(pm.manifold, pts, -normals, reach, skip=1e-4)
-    thin = wall < min_wall
-    narrow = wall < two_widths
+    thin = wall < min_wall * (1.0 - WALL_TOLERANCE)
+    narrow = wall < two_widths * (1.0 - WALL_TOLERANCE)
     frac_thin = float(thin.mean())
     frac_narrow = float(narrow.mean())
     i_min = int(np.argmin(wall))
