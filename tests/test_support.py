@@ -365,3 +365,19 @@ def test_struts_beside_a_pedestal_foot_stay_clear_of_it(mushroom):
     on_bed = strut[:, None] & (s.vertices[s.faces][..., 2] == 0.0)
     r = np.linalg.norm(s.vertices[s.faces][on_bed][:, :2] - np.array(s.info["base"]["column_xy_mm"]), axis=1)
     assert len(r) and r.min() > 12.0  # no strut foot within the pedestal's foot (radius 12)
+
+
+def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
+    from fabkit.fab.support_mesh import collapse_tiny_edges, float32_collisions, is_manifold
+
+    V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    # split edge 0-1 half a micrometre from vertex 0: faces (0, 2, 1) and (0, 1, 3) each become two
+    V5 = np.vstack([V, V[0] + [5e-7, 0, 0]])
+    F5 = np.array([[0, 2, 4], [4, 2, 1], [0, 4, 3], [4, 1, 3], [0, 3, 2], [1, 2, 3]])
+    assert is_manifold(V5, F5)
+    assert len(float32_collisions(V5)) == 2
+    Vc, Fc, kept = collapse_tiny_edges(V5, F5)
+    assert len(Vc) == 4 and len(Fc) == 4 and is_manifold(Vc, Fc)
+    assert not len(float32_collisions(Vc))
+    np.testing.assert_array_equal(kept, [1, 3, 4, 5])  # the two faces on the tiny edge are gone

@@ -1,0 +1,113 @@
+"""Between numpy meshes and manifold3d for the support stage, and the cleaning an STL needs.
+
+An STL stores float32 coordinates and readers weld equal ones; a mesh whose
+distinct vertices coincide in float32 turns non-manifold there. The union of
+model, base and struts can leave such pairs, joined by edges of nanometres:
+:func:`float32_collisions` finds them and :func:`collapse_tiny_edges` merges
+them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fabkit.errors import StageFailed
+
+#: Edges shorter than this (mm) are collapsed by :func:`collapse_tiny_edges`.
+TINY_EDGE_MM = 1e-6
+
+
+def to_manifold(vertices: np.ndarray, faces: np.ndarray, original_id: int | None = None):
+    """A ``manifold3d.Manifold`` of a closed mesh, each triangle's face id its index.
+
+    Raises
+    ------
+    StageFailed
+        When manifold3d refuses the mesh (open, non-manifold, unwelded).
+    """
+    from manifold3d import Manifold, Mesh64
+
+    F = np.ascontiguousarray(faces, dtype=np.uint64)
+    kw = {}
+    if original_id is not None:
+        kw = {
+            "run_index": np.array([0, 3 * len(F)], dtype=np.uint64),
+            "run_original_id": np.array([original_id], dtype=np.uint32),
+        }
+    mesh = Mesh64(
+        vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
+        tri_verts=F,
+        face_id=np.arange(len(F), dtype=np.uint64),
+        **kw,
+    )
+    m = Manifold(mesh)
+    status = m.status()
+    if status.name != "NoError" or m.is_empty():
+        raise StageFailed(
+            f"support: the input solid ({len(vertices)} vertices, {len(F)} faces) is not a closed "
+            f"manifold mesh (manifold3d status {status.name})",
+            hint="simplify.max_faces (a milder reduction keeps the solid manifold)",
+        )
+    return m
+
+
+def is_manifold(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether manifold3d accepts the mesh as a closed manifold (status NoError, not empty)."""
+    from manifold3d import Manifold, Mesh64
+
+    m = Manifold(Mesh64(vert_properties=np.ascontiguousarray(vertices), tri_verts=np.ascontiguousarray(faces, np.uint64)))
+    return m.status().name == "NoError" and not m.is_empty()
+
+
+def float32_collisions(vertices: np.ndarray) -> np.ndarray:
+    """Indices of vertices that share their float32 coordinates with another one.
+
+    An STL stores float32 and readers weld equal coordinates, so such
+    vertices would join and make edges non-manifold.
+    """
+    _, inv, cnt = np.unique(vertices.astype(np.float32), axis=0, return_inverse=True, return_counts=True)
+    return np.flatnonzero(cnt[inv.reshape(-1)] > 1)
+
+
+def collapse_tiny_edges(
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TINY_EDGE_MM
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge the ends of edges shorter than ``tol_mm`` and drop the faces that collapse.
+
+    manifold3d's own ``simplify`` leaves some edges of a few nanometres where
+    coplanar faces of the union meet (a strut's foot beside a pedestal's foot,
+    both on z = 0); their ends coincide in float32. The caller checks that
+    the result is still a valid manifold.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64
+
+    Returns
+    -------
+    vertices : (n', 3) float64, mm
+    faces : (m', 3) int64
+    kept : (m',) int64
+        Index in ``faces`` of each face kept (to carry labels).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    short = e[np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1) < tol_mm]
+    if not len(short):
+        return vertices, faces, np.arange(len(faces))
+    n = len(vertices)
+    graph = coo_matrix((np.ones(len(short)), (short[:, 0], short[:, 1])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    # each group keeps its lowest-index vertex, in the original order
+    rep = np.full(comp.max() + 1, n)
+    np.minimum.at(rep, comp, np.arange(n))
+    keep_v = np.zeros(n, bool)
+    keep_v[rep] = True
+    new_index = np.cumsum(keep_v) - 1
+    remap = new_index[rep[comp]]
+    F = remap[faces]
+    ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+    return vertices[keep_v], F[ok], np.flatnonzero(ok)
