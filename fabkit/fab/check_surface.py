@@ -41,7 +41,7 @@ def check_surface(
         arrays: ``pairs`` (p, 2) int64 intersecting face pairs, ``points`` (p, 3)
         float64 mm; info: ``intersecting_pairs``, ``intersecting_faces``,
         ``examples`` (``{"faces": [a, b], "point_mm": [x, y, z]}``),
-        ``min_clearance_mm`` (None if nothing far apart within twice the wall),
+        ``min_clearance_mm`` (None if nothing far apart comes within 1.25 walls),
         ``clearance_point_mm``, ``close_vertices``, ``thickness_mm``, ``scale_mm``, ``ok``.
 
     Raises

@@ -7,11 +7,11 @@ a smooth sheet (where the path is about as long as the straight line) out,
 whatever the wall; the first keeps the vertices of one small crease out.
 The clearance is the smallest distance in space between far-apart vertices.
 
-Candidates come from a k-d tree (pairs closer than ``search_mm``); of those,
-only pairs whose connecting line is steep against a vertex normal can be the
-closest approach of two sheets (sheets meet their closest along the normal),
-so only they are tested with a Dijkstra search along the edges, limited to
-the longest path that could still count as near.
+Candidates come from a k-d tree: the vertices inside the two balls of
+diameter ``search`` tangent to the surface at each vertex (two sheets meet
+their closest along the normal, and a sheet curving less than the balls
+stays outside its own). Only they are tested with a Dijkstra search along
+the edges, limited to the longest path that could still count as near.
 """
 
 from __future__ import annotations
@@ -19,9 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-#: Pairs whose connecting line makes a cosine below this with both vertex normals are skipped.
-_NORMAL_COS = 0.5
 
 #: Sources per Dijkstra batch (bounds memory to batch x vertices floats).
 _DIJKSTRA_BATCH = 64
@@ -74,7 +71,8 @@ def clearance(
         A path along the edges must be longer than this many median edge
         lengths (and than twice the distance) for two vertices to be far apart.
     search : float, optional
-        Largest distance looked at; default twice ``threshold``.
+        Largest distance looked at; default 1.25 ``threshold`` (closer than that, a
+        sheet has to bend tighter than search/2 to meet its own search balls).
     max_sources : int
         Most vertices searched from (the closest pairs first).
 
@@ -89,24 +87,36 @@ def clearance(
 
     P = np.asarray(positions, np.float64).reshape(-1, 3)
     F = np.asarray(faces, np.int64).reshape(-1, 3)
-    search = 2.0 * float(threshold) if search is None else float(search)
+    search = 1.25 * float(threshold) if search is None else float(search)
     empty = Clearance(None, None, None, 0, float(threshold), search, 0, False)
     if len(F) == 0:
         return empty
     G, edge = _edge_graph(P, F)
     fn, _ = geo.face_normals(P, F)
     vn = geo.vertex_normals(P, F, fn)
-    pairs = cKDTree(P).query_pairs(search, output_type="ndarray")
+    # Candidates: vertices inside the two balls of diameter ``search`` that
+    # touch the surface at each vertex, one on either side. A sheet of
+    # curvature radius above search/2 stays outside its own balls, so what
+    # falls inside is another sheet (or a bend tighter than that).
+    tree = cKDTree(P)
+    ri = search / 2.0
+    parts = []
+    for side in (1.0, -1.0):
+        hits = tree.query_ball_point(P + side * ri * vn, ri, return_sorted=False)
+        counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+        if counts.sum():
+            src = np.repeat(np.arange(len(P)), counts)
+            dst = np.fromiter((x for h in hits for x in h), dtype=np.int64, count=int(counts.sum()))
+            parts.append(np.stack([src, dst], axis=1))
+    if not parts:
+        return empty
+    pairs = np.concatenate(parts)
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
     if len(pairs) == 0:
         return empty
     i, j = pairs[:, 0], pairs[:, 1]
-    d_vec = P[j] - P[i]
-    d = np.linalg.norm(d_vec, axis=1)
-    u = d_vec / np.maximum(d, 1e-300)[:, None]
-    steep = (np.abs(np.einsum("ij,ij->i", u, vn[i])) > _NORMAL_COS) | (
-        np.abs(np.einsum("ij,ij->i", u, vn[j])) > _NORMAL_COS
-    )
-    i, j, d = i[steep], j[steep], d[steep]
+    d = np.linalg.norm(P[j] - P[i], axis=1)
     order = np.argsort(d, kind="stable")
     i, j, d = i[order], j[order], d[order]
     need = np.maximum(geodesic_edges * edge, 2.0 * d)  # far iff path > need

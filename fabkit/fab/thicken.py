@@ -308,7 +308,7 @@ def thicken_offset(
             f"({len(pairs)} crossing pairs): the surface is too tight for a {t:.2f} mm wall"
         )
     shell = build_shell(V, F, vn, alpha * total, (1 - alpha) * total, boundary, rim)
-    moved = np.abs(alpha[used] - 0.5) > 1e-9
+    moved = np.abs(alpha[used] - 0.5) > 1e-3
     shell.info = {
         "rounds": int(rounds),
         "moved_vertices": int(moved.sum()),
