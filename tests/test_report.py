@@ -226,3 +226,15 @@ def test_huge_prints_are_decimated_for_drawing_but_keep_their_marks(monkeypatch)
     img = decode(render.render_print_views(pm, run.marks, printer)["print"])
     assert hue_fraction(img, render.COLOURS["overhang"]) > 0.005
     assert np.mean(np.any(img < 250, axis=2)) > 0.05
+
+
+def test_key_figures_lead_the_page_and_the_table(mushroom_report):
+    from fabkit.report.summary import key_figures
+
+    line = key_figures(mushroom_report)
+    est = {c["name"]: c for c in mushroom_report["checks"]}["material"]["estimate"]
+    assert line.startswith("30 x 30 x 25 mm")
+    assert f"{est['mass_g']:.1f} g PLA" in line and "m filament" in line and "about" in line
+    report = {k: v for k, v in mushroom_report.items() if k != "images"}
+    page = render_html(report, {})
+    assert page.index("id='figures'") < page.index("<h2>Checks</h2>")

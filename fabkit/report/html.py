@@ -14,7 +14,7 @@ import html
 import json
 from typing import Any
 
-from fabkit.report.summary import fmt_value, verdict
+from fabkit.report.summary import fmt_value, key_figures, verdict
 
 #: Stage sections in page order, with a one-line caption.
 SECTIONS = (
@@ -56,6 +56,7 @@ table.info td:first-child{color:#555;white-space:nowrap}
 pre{background:#f7f7f7;padding:.8em;overflow:auto;font-size:.85em}
 footer{color:#888;font-size:.85em;margin-top:3em}
 .hint{color:#555;font-style:italic}
+.figures{font-size:1.1em;color:#333}
 summary{cursor:pointer}summary h3{display:inline}
 """
 
@@ -164,6 +165,9 @@ def render_html(report: dict, images: dict[str, bytes]) -> str:
     if recipe.get("file"):
         parts.append(f"<p class='sub'>recipe {_e(recipe['file'])}</p>")
     parts.append(f"<div class='verdict {'ok' if ok else 'bad'}' id='verdict'>{'✔' if ok else '✘'} {_e(verdict(report))}</div>")
+    figures = key_figures(report)
+    if figures:
+        parts.append(f"<p class='figures' id='figures'>{_e(figures)}</p>")
     parts.append("<h2>Checks</h2>")
     parts.append(_checks_table(report.get("checks", [])))
     if images:

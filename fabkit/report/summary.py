@@ -49,6 +49,30 @@ def verdict(report: dict) -> str:
     return head
 
 
+def key_figures(report: dict) -> str:
+    """One line a maker wants first: size, material, time (fabkit's and the slicer's when there)."""
+    by = {c.get("name"): c for c in report.get("checks", [])}
+    parts = []
+    fit = by.get("fit")
+    if fit and isinstance(fit.get("value"), list):
+        parts.append(fmt_value(fit["value"], "mm"))
+    est = (by.get("material") or {}).get("estimate")
+    if est:
+        from fabkit.report.check_material import fmt_duration
+
+        name = ((report.get("material") or {}).get("name") or (report.get("validate") or {}).get("material", {}).get("name") or "")
+        parts.append(f"{est['mass_g']:.1f} g {name.upper()}".rstrip())
+        if est.get("filament_m") is not None:
+            parts.append(f"{est['filament_m']:.1f} m filament")
+        parts.append(f"about {fmt_duration(est['time_s'])}")
+    sl = (by.get("slicer") or {}).get("slicer") or {}
+    if sl.get("time_s") is not None:
+        from fabkit.report.check_material import fmt_duration
+
+        parts.append(f"PrusaSlicer {fmt_duration(sl['time_s'])}")
+    return " · ".join(parts)
+
+
 def summary_rows(report: dict) -> list[tuple[str, str, str, str]]:
     """``(status, check, value, message)`` per check, in report order; a hint follows the message."""
     rows = []
@@ -67,7 +91,8 @@ def summary_table(report: dict, max_message: int = 160):
 
     ok = report.get("ok", False)
     title = Text(verdict(report), style="bold green" if ok else "bold red")
-    table = Table(title=title, title_justify="left", show_edge=False, pad_edge=False, expand=False)
+    table = Table(title=title, title_justify="left", caption=key_figures(report) or None, caption_justify="left",
+                  show_edge=False, pad_edge=False, expand=False)
     table.add_column("", no_wrap=True)
     table.add_column("check", no_wrap=True)
     table.add_column("value", justify="right", no_wrap=True)
