@@ -63,6 +63,11 @@ def check_body(s: Solid, self_intersections: bool = False) -> "object":
     assert s.vertices[:, 2].min() == 0.0
     # an STL stores float32: no two vertices may weld together there
     assert len(np.unique(s.vertices.astype(np.float32), axis=0)) == len(s.vertices)
+    # no slivers: every face stands taller than the weld tolerance over its longest edge
+    from fabkit.constants import TOL
+    from fabkit.fab.support_mesh import needle_faces
+
+    assert len(needle_faces(s.vertices, s.faces, TOL.weld_mm)) == 0
     if self_intersections:
         assert len(intersecting_pairs(s.vertices, s.faces)) == 0
     assert len(s.face_labels) == len(s.faces)
@@ -381,3 +386,21 @@ def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
     assert len(Vc) == 4 and len(Fc) == 4 and is_manifold(Vc, Fc)
     assert not len(float32_collisions(Vc))
     np.testing.assert_array_equal(kept, [1, 3, 4, 5])  # the two faces on the tiny edge are gone
+
+
+def test_repair_slivers_flips_a_needle():
+    from fabkit.fab.support_mesh import is_manifold, needle_faces, repair_slivers
+
+    V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
+    # face (1, 2, 3) split at p, a micrometre off its edge 1-2: (1, 2, p) is a needle
+    p = 0.5 * (V[1] + V[2]) + 1e-4 * (V[3] - 0.5 * (V[1] + V[2])) / np.linalg.norm(V[3] - 0.5 * (V[1] + V[2]))
+    V5 = np.vstack([V, p])
+    F5 = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 4], [2, 3, 4], [3, 1, 4]])
+    assert is_manifold(V5, F5)
+    assert needle_faces(V5, F5, 1e-3).tolist() == [3]
+    Vr, Fr, kept = repair_slivers(V5, F5, 1e-3)
+    assert len(Fr) == 6 and is_manifold(Vr, Fr)
+    assert len(needle_faces(Vr, Fr, 1e-3)) == 0
+    np.testing.assert_array_equal(np.sort(kept), np.arange(6))
+    vol = lambda V, F: np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum() / 6
+    assert vol(Vr, Fr) == pytest.approx(1000 / 6, rel=1e-5)  # the tetrahedron, moved by a micrometre at most

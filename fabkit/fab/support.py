@@ -9,11 +9,12 @@
 3. find the support points and where each strut ends, by a ray cast straight
    down: on the model below, on the base, or on the bed (:mod:`fabkit.fab.struts`);
 4. union model, base and struts in one ``Manifold.batch_boolean(..., Add)``;
-5. check: status NoError, one body, no two vertices equal in float32 (as the
-   STL stores them; such a pair, left by the union, is merged when an edge of
-   nanometres joins them and the mesh stays manifold, else the union is
-   redone with the struts turned a fraction of a segment); lowest point on
-   z = 0.
+5. repair the slivers the union leaves where struts graze the model (edges
+   and face heights under :data:`SLIVER_MM`: collapsed or flipped, the mesh
+   kept manifold);
+6. check: status NoError, one body, no two vertices equal in float32 (as the
+   STL stores them; else the union is redone with the struts turned a
+   fraction of a segment); lowest point on z = 0.
 
 Face labels of the model's faces survive the union (manifold3d keeps each
 triangle's source face id); base faces get the label ``base`` and strut faces
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fabkit.constants import TOL
 from fabkit.errors import StageFailed
 from fabkit.fab.base import BaseOptions, BasePlan, plan_base
 from fabkit.fab.orient import (
@@ -38,11 +40,15 @@ from fabkit.fab.orient import (
     rotation_from_euler_deg,
 )
 from fabkit.fab.struts import StrutOptions, strut_solid, support_points
-from fabkit.fab.support_mesh import collapse_tiny_edges, float32_collisions, is_manifold, to_manifold
+from fabkit.fab.support_mesh import float32_collisions, repair_slivers, to_manifold
 from fabkit.mesh import Solid
 
 #: Edges shorter than this (mm) are collapsed after the union.
 CLEAN_MM = 1e-4
+
+#: Edges shorter and faces thinner than this (mm) are repaired after the
+#: union (ten times the weld tolerance the degenerate check uses).
+SLIVER_MM = 10 * TOL.weld_mm
 
 #: Unions tried (each with the struts turned further) before giving up on
 #: vertices that coincide in float32.
@@ -311,13 +317,9 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         out = united.to_mesh64()
         Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
         Fout = np.asarray(out.tri_verts, np.int64).copy()
+        Vout, Fout, kept = repair_slivers(Vout, Fout, SLIVER_MM)
         clash = float32_collisions(Vout)
         if not len(clash):
-            kept = np.arange(len(Fout))
-            break
-        Vc, Fc, kept = collapse_tiny_edges(Vout, Fout)
-        if not len(float32_collisions(Vc)) and is_manifold(Vc, Fc):
-            Vout, Fout = Vc, Fc
             break
     else:
         raise StageFailed(

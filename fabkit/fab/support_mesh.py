@@ -111,3 +111,84 @@ def collapse_tiny_edges(
     F = remap[faces]
     ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
     return vertices[keep_v], F[ok], np.flatnonzero(ok)
+
+
+def needle_faces(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.ndarray:
+    """Faces whose height over their longest edge is at most ``tol_mm`` (slivers): indices."""
+    t = vertices[faces]
+    longest = np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2).max(axis=1)
+    double_area = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    return np.flatnonzero(double_area <= tol_mm * longest)
+
+
+def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) -> int:
+    """Flip each needle's longest edge, in place; returns the number of flips.
+
+    A needle ``(a, b, c)`` with ``c`` within a hair of its longest edge
+    ``a -> b`` and the face ``(b, a, d)`` beyond it become ``(c, a, d)`` and
+    ``(d, b, c)``: the neighbour split at ``c``, the surface moved by at most
+    the needle's height.
+    """
+    n = len(vertices)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    owner = np.tile(np.arange(len(faces)), 3)
+    directed = {(int(a), int(b)): int(f) for (a, b), f in zip(e, owner)}
+    undirected = set(int(min(a, b)) * n + int(max(a, b)) for a, b in e)
+    touched: set[int] = set()
+    flips = 0
+    for f in needles.tolist():
+        if f in touched:
+            continue
+        tri = faces[f]
+        lengths = [np.linalg.norm(vertices[tri[(k + 1) % 3]] - vertices[tri[k]]) for k in range(3)]
+        k = int(np.argmax(lengths))
+        a, b, c = int(tri[k]), int(tri[(k + 1) % 3]), int(tri[(k + 2) % 3])
+        g = directed.get((b, a))
+        if g is None or g in touched:
+            continue
+        d = [int(v) for v in faces[g] if v != a and v != b]
+        if len(d) != 1 or min(c, d[0]) * n + max(c, d[0]) in undirected:
+            continue
+        d = d[0]
+        faces[f] = (c, a, d)
+        faces[g] = (d, b, c)
+        undirected.add(min(c, d) * n + max(c, d))
+        touched.update((f, g))
+        flips += 1
+    return flips
+
+
+def repair_slivers(
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float, rounds: int = 4
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Remove edges shorter than ``tol_mm`` and faces thinner than ``tol_mm``, keeping the mesh manifold.
+
+    Short edges are collapsed (:func:`collapse_tiny_edges`), needles have
+    their longest edge flipped; a few rounds, as one fix can expose another.
+    When the result is not a valid manifold, or not free of float32
+    coincidences, the input is returned unchanged.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    faces : (m, 3) int64
+    tol_mm : float, mm
+
+    Returns
+    -------
+    vertices, faces, kept
+        ``kept[i]`` is the input face the output face ``i`` came from
+        (a flipped pair keeps its two faces' indices).
+    """
+    V, F, kept = vertices, faces.copy(), np.arange(len(faces))
+    for _ in range(rounds):
+        V, F, k = collapse_tiny_edges(V, F, tol_mm)
+        kept = kept[k]
+        needles = needle_faces(V, F, tol_mm)
+        if not len(needles) or not _flip_needles(F, V, needles):
+            break
+    if len(F) == len(faces) and np.array_equal(F, faces):
+        return vertices, faces, np.arange(len(faces))
+    if not is_manifold(V, F) or len(float32_collisions(V)):
+        return vertices, faces, np.arange(len(faces))
+    return V, F, kept
