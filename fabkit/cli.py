@@ -149,7 +149,7 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
 @click.argument("mesh", type=click.Path(dir_okay=False, path_type=str))
 @click.option("--printer", "profile", default="fdm", show_default=True, type=click.Choice(["fdm", "resin"]), help="Printer profile whose limits apply.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a printer limit, e.g. --set min_wall_mm=1.0 or --set bed_mm=[200,200,200].")
-@click.option("--material", default="pla", show_default=True, help="Material for mass and filament figures.")
+@click.option("--material", default=None, help="Material for mass and filament figures (pla, petg, abs, resin) [default: pla for fdm, resin for resin].")
 @click.option("--slicer", default="none", type=click.Choice(["none", "prusaslicer"]), show_default=True, help="Also slice with this slicer and report its figures.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def check(mesh, profile, overrides, material, slicer, as_json) -> None:

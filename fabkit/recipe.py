@@ -26,6 +26,10 @@ NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 TOP_LEVEL_KEYS = ("name", "face_budget", *STAGE_NAMES)
 
 
+def _field_name(section: str) -> str:
+    return f"{section}_" if section in ("validate",) else section
+
+
 @lru_cache(maxsize=1)
 def recipe_model() -> type[BaseModel]:
     """The pydantic model of a whole recipe, assembled from the stages' sections."""
@@ -47,10 +51,14 @@ def recipe_model() -> type[BaseModel]:
         if spec.name == "surface":
             fields["surface"] = (section, Field(description="the region to mesh; `kind` is required"))
         else:
-            fields[spec.name] = (section, Field(default_factory=section, description=spec.summary))
+            # a field may not be called `validate` (a BaseModel method): store it as validate_
+            fields[_field_name(spec.name)] = (
+                section,
+                Field(default_factory=section, alias=spec.name, description=spec.summary),
+            )
     return create_model(
         "Recipe",
-        __config__=ConfigDict(extra="forbid", strict=True, frozen=True),
+        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True),
         **fields,
     )
 
@@ -73,14 +81,16 @@ class Recipe:
         self.name = model.name
 
     def __getattr__(self, item: str) -> Any:
-        return getattr(self.model, item)
+        if item in ("model", "path", "name"):
+            raise AttributeError(item)
+        return getattr(self.model, _field_name(item))
 
     @property
     def base_dir(self) -> Path:
         return self.path.parent if self.path is not None else Path.cwd()
 
     def dump(self) -> dict:
-        return self.model.model_dump(mode="json")
+        return self.model.model_dump(mode="json", by_alias=True)
 
 
 def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:

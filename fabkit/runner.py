@@ -172,9 +172,8 @@ def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None
         version = int(mod.VERSION)
         pending = [n for n, d in inputs.items() if d is None]
         if pending:
-            plans[spec.name] = StagePlan(
-                spec.name, None, params, version, inputs, True, f"upstream reruns: {', '.join(pending)}"
-            )
+            reason = f"upstream reruns: {', '.join(pending)}" if last.get(spec.name) else "missing (never built)"
+            plans[spec.name] = StagePlan(spec.name, None, params, version, inputs, True, reason)
             continue
         key = _stage_key(spec.name, version, params, inputs)
         meta = cache.meta(spec.name, key)
@@ -197,8 +196,9 @@ def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None
 class Runner:
     """Executes a plan: loads what is cached, runs what is not, in stage order."""
 
-    def __init__(self, recipe: Recipe, cache: Cache, plans: list[StagePlan], *, progress_factory=None, on_stage=None):
+    def __init__(self, recipe: Recipe, cache: Cache, plans: list[StagePlan], *, force=False, progress_factory=None, on_stage=None):
         self.recipe = recipe
+        self.force = force
         self.cache = cache
         self.plans = {p.name: p for p in plans}
         self.order = [p.name for p in plans]
@@ -231,7 +231,7 @@ class Runner:
             p.inputs = digests
             p.key = _stage_key(p.name, p.version, p.params, digests)
             meta = self.cache.meta(p.name, p.key)
-            if meta is not None and p.reason.startswith("upstream reruns"):
+            if meta is not None and not self.force:
                 # early cutoff: the upstream rebuilt to the same content as before
                 try:
                     self.artifacts[p.name] = self.cache.load(p.name, p.key)
@@ -324,7 +324,7 @@ def build(
     result.stages = plans
     if explain:
         return result
-    runner = Runner(recipe, cache, plans, progress_factory=progress_factory, on_stage=on_stage)
+    runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
     try:
         runner.execute()
     except StageFailed as exc:

@@ -15,7 +15,7 @@ def repo_root() -> Path:
 
 TINY_PSEUDOSPHERE = """\
 name: tiny
-surface: {kind: pseudosphere, y_min: 0.8, y_max: 2.5, edge_length: 0.3}
+surface: {kind: pseudosphere, y_min: 0.8, y_max: 2.5, edge_length: 0.15}
 embed: {seed: 0}
 thicken: {size_mm: 40, thickness_mm: 1.6}
 simplify: {max_faces: 20000}
