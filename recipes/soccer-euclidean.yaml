@@ -1,0 +1,6 @@
+# The soccer pattern in the Euclidean plane: hexagons alone, lying flat
+name: soccer-euclidean
+surface: {kind: tiling, pattern: soccer, curvature: 0}
+embed:   {seed: 0}
+thicken: {size_mm: 110, thickness_mm: 1.6}
+support: {base: none}
