@@ -404,3 +404,24 @@ def test_repair_slivers_flips_a_needle():
     np.testing.assert_array_equal(np.sort(kept), np.arange(6))
     vol = lambda V, F: np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum() / 6
     assert vol(Vr, Fr) == pytest.approx(1000 / 6, rel=1e-5)  # the tetrahedron, moved by a micrometre at most
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("base", ["plate", "pedestal", "none"])
+def test_validate_finds_nothing_hanging_free(base):
+    """The report's own overhang and island checks pass on a supported ruffled disk."""
+    from fabkit.constants import PRINTER_PROFILES
+    from fabkit.report.check_layers import check_islands
+    from fabkit.report.check_walls import check_overhang
+    from fabkit.report.validate import print_mesh
+
+    opts = StandOptions(base=base, supports="auto", orient="none")
+    s = stand(_solid(_ruffled_disk()), opts)
+    pm = print_mesh(s)
+    pm.anchor_reach_mm = opts.strut_options.spacing_mm
+    printer = PRINTER_PROFILES["fdm"]
+    assert check_overhang(pm, printer).entry["status"] == "pass"
+    assert check_islands(pm, printer).entry["status"] == "pass"
+    # and without struts the same checks do fail: they can tell
+    bare = print_mesh(stand(_solid(_ruffled_disk()), StandOptions(base=base, supports="none", orient="none")))
+    assert check_overhang(bare, printer).entry["status"] == "fail"

@@ -176,29 +176,20 @@ def support_points(
     minima = minima[V[minima, 2] > floor]
     if exclude is not None and len(minima):
         minima = minima[~np.asarray(exclude(V[minima]), dtype=bool)]
-    # A minimum with an overhang sample as low beside it (a flat ceiling's
-    # edge) is held already. Other minima win: thinned among themselves
-    # (lowest first), they replace the higher samples around them, so that
-    # the lowest point of a trough is the one held.
-    sample_pts = np.array(pts).reshape(-1, 3)
+    # Every trough's lowest point starts an island of its own and gets a
+    # strut, unless a strut already holds that level within half a spacing
+    # (the edge of a flat ceiling, a level pair of vertices).
+    level = 0.1 * options.min_gap_mm
+    taken = np.array(pts).reshape(-1, 3)
     held: list[np.ndarray] = []
     for v in minima[np.argsort(V[minima, 2], kind="stable")]:
         q = V[v]
-        if held and np.min(np.linalg.norm(np.array(held) - q, axis=1)) < 0.5 * s:
-            continue
-        if len(sample_pts):
-            near = np.linalg.norm(sample_pts - q, axis=1) < 0.5 * s
-            if np.any(sample_pts[near, 2] <= q[2] + 0.5 * options.tip_mm):
+        near = np.vstack([taken, np.array(held).reshape(-1, 3)])
+        if len(near):
+            close = np.linalg.norm(near - q, axis=1) < 0.5 * s
+            if np.any(close & (np.abs(near[:, 2] - q[2]) <= level)):
                 continue
         held.append(q)
-    if held and pts:
-        from scipy.spatial import cKDTree
-
-        dist, _ = cKDTree(np.array(held)).query(np.array(pts))
-        far = dist >= 0.5 * s
-        pts = [q for q, f in zip(pts, far) if f]
-        kinds = [k for k, f in zip(kinds, far) if f]
-        weight = [w for w, f in zip(weight, far) if f]
     for q in held:
         pts.append(q)
         kinds.append(1)
