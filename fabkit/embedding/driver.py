@@ -91,8 +91,8 @@ class EmbedOptions:
     floor: float | None = None
     start: str = "auto"
     schedule: str = "auto"
-    ring_width: float = 0.3
-    window: float = 1.0
+    ring_width: float = 0.1
+    window: float = 0.6
     ring_iterations: int = 2000
 
 
@@ -271,11 +271,13 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     report = _report_fn(progress, t0, lambda: state["fraction"])
 
     def relax(x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None) -> SolveResult:
+        is_free = np.zeros(n, dtype=bool)
+        is_free[free] = True
         on = placed[springs.i] & placed[springs.j]
-        touch = on & (np.isin(springs.i, free) | np.isin(springs.j, free))
+        touch = on & (is_free[springs.i] | is_free[springs.j])
         terms: list = [springs.subset(touch)]
         if hinge is not None:
-            terms.append(hinge.subset_faces(placed[mesh.faces].all(axis=1)))
+            terms.append(hinge.subset_faces(placed[mesh.faces].all(axis=1), is_free))
         if options.repulsion > 0:
             g = rep["gap"]
             terms.append(repulsion_cls(g, 3.0 * g, options.repulsion, pair_distance, active=np.nonzero(placed)[0]))
@@ -284,7 +286,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
                 terms.append(Gravity(np.where(placed, t.weight, 0.0)))
             else:
                 terms.append(t)
-        emask = placed[edges[:, 0]] & placed[edges[:, 1]] & (np.isin(edges[:, 0], free) | np.isin(edges[:, 1], free))
+        emask = placed[edges[:, 0]] & placed[edges[:, 1]] & (is_free[edges[:, 0]] | is_free[edges[:, 1]])
         cap = budget["left"] if max_iterations is None else min(budget["left"], max_iterations)
         stop = Stop(edges[emask], edge_rest[emask], options.rms, options.max, max(cap, 0), deadline)
         res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report)

@@ -232,7 +232,16 @@ class Hinge:
         grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)
         return energy, grad
 
-    def subset_faces(self, face_mask: np.ndarray) -> "Hinge":
-        """The hinges whose two faces both satisfy ``face_mask`` (m,) bool."""
+    def subset(self, keep: np.ndarray) -> "Hinge":
+        """The hinges where ``keep`` (e,) bool is true, on only the faces they use."""
+        fa, fb = self.fa[keep], self.fb[keep]
+        used, inverse = np.unique(np.concatenate([fa, fb]), return_inverse=True)
+        return Hinge(self.faces[used], inverse[: len(fa)], inverse[len(fa) :], self.weight, self.eps, self.name)
+
+    def subset_faces(self, face_mask: np.ndarray, vertex_mask: np.ndarray | None = None) -> "Hinge":
+        """The hinges whose two faces both satisfy ``face_mask`` (m,) bool and, when given, that
+        touch a vertex of ``vertex_mask`` (n,) bool."""
         keep = face_mask[self.fa] & face_mask[self.fb]
-        return Hinge(self.faces, self.fa[keep], self.fb[keep], self.weight, self.eps, self.name)
+        if vertex_mask is not None:
+            keep &= vertex_mask[self.faces[self.fa]].any(axis=1) | vertex_mask[self.faces[self.fb]].any(axis=1)
+        return self.subset(keep)

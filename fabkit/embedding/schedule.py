@@ -26,8 +26,8 @@ Relax = Callable[..., object]
 class Growth:
     """Geometry of the schedule, hyperbolic units."""
 
-    ring_width: float = 0.3
-    window: float = 1.0
+    ring_width: float = 0.1
+    window: float = 0.6
     core: float = 0.5
 
 

@@ -70,8 +70,8 @@ class Section(SectionModel):
     schedule: Literal["auto", "grow", "none"] = Field(
         default="auto", description="auto: grow for the default solver on surfaces without a period, else none (solve all at once)"
     )
-    ring_width: float = Field(default=0.3, gt=0, description="growth schedule: width of each ring added, hyperbolic units")
-    window: float = Field(default=1.0, gt=0, description="growth schedule: width of the band relaxed after each ring, hyperbolic units")
+    ring_width: float = Field(default=0.1, gt=0, description="growth schedule: width of each ring added, hyperbolic units")
+    window: float = Field(default=0.6, gt=0, description="growth schedule: width of the band relaxed after each ring, hyperbolic units")
 
 
 def params(recipe) -> dict:
