@@ -59,7 +59,13 @@ class Section(SectionModel):
     )
     tip_mm: float = Field(0.4, gt=0, le=5, description="strut tip diameter where it touches the model, mm")
     pillar_mm: float = Field(1.0, gt=0, le=10, description="strut pillar diameter, mm")
-    spacing_mm: float = Field(4.0, gt=0.5, le=100, description="distance between struts under an overhang, mm")
+    spacing_mm: float = Field(
+        4.0,
+        gt=0.5,
+        le=100,
+        description="distance between struts under an overhang (one per cube of this side), mm; "
+        "validate counts an overhang within this reach of a strut as held",
+    )
     max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 
 
