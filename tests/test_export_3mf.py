@@ -158,3 +158,19 @@ def test_supported_print_keeps_its_regions(tmp_path):
     painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', zipfile.ZipFile(dst).read("3D/3dmodel.model").decode()))
     counts = np.bincount(s.face_labels, minlength=4)
     assert painted == {"4": counts[0], "8": counts[1], "0C": counts[2], "1C": counts[3]}
+
+
+@slicer
+@pytest.mark.slow
+def test_painted_3mf_slices_on_a_single_extruder(labelled, tmp_path):
+    """The painting does not stop a one-extruder printer: PrusaSlicer slices it without tool changes."""
+    V, F, labels, _ = labelled
+    src, gcode = tmp_path / "m.3mf", tmp_path / "m.gcode"
+    src.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
+    out = subprocess.run(
+        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(src)], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    text = gcode.read_text()
+    assert "; estimated printing time" in text
+    assert not re.search(r"^T[1-9]", text, flags=re.M)
