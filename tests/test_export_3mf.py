@@ -161,7 +161,6 @@ def test_supported_print_keeps_its_regions(tmp_path):
 
 
 @slicer
-@pytest.mark.slow
 def test_painted_3mf_slices_on_a_single_extruder(labelled, tmp_path):
     """The painting does not stop a one-extruder printer: PrusaSlicer slices it without tool changes."""
     V, F, labels, _ = labelled
