@@ -181,10 +181,11 @@ def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, ste
         # the model's underside above the new spot, near the old tip
         reach = so.spacing_mm
         hits = model.ray_cast((xy[0], xy[1], p[2] - reach), (xy[0], xy[1], p[2] + reach))
-        below = [h for h in hits if h.normal[2] < 0]
-        if not below:
+        undersides = [h.position[2] for h in hits if h.normal[2] < 0]
+        if not undersides:
             return None
-        top = np.array([xy[0], xy[1], min(h.position[2] for h in below)])
+        z = min(undersides, key=lambda zz: abs(zz - p[2]))  # the same sheet, not one above or below
+        top = np.array([xy[0], xy[1], z])
         strut = _land(model, plan, top, so)
         return strut if strut is not None and strut.bottom == "bed" else None
     return None
