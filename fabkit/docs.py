@@ -1,7 +1,8 @@
 """The recipe reference, made from the stages' pydantic sections.
 
 ``python -m fabkit.docs`` prints the Markdown that README.md carries between
-the ``<!-- recipe-reference -->`` markers; a test keeps the two in step.
+the ``<!-- recipe-reference:begin/end -->`` markers, ``python -m fabkit.docs
+--write`` puts it there; a test keeps the two in step.
 """
 
 from __future__ import annotations
@@ -95,5 +96,31 @@ def reference() -> str:
     return "\n".join(out)
 
 
+def update_readme(path: str = "README.md") -> bool:
+    """Replace the reference between the markers in ``path``; returns whether it changed."""
+    from pathlib import Path
+
+    text = Path(path).read_text(encoding="utf-8")
+    start, end = text.index(BEGIN), text.index(END) + len(END)
+    new = text[:start] + reference() + text[end:]
+    if new != text:
+        Path(path).write_text(new, encoding="utf-8")
+    return new != text
+
+
+def readme_reference(path: str = "README.md") -> str:
+    """The reference as README.md carries it now."""
+    from pathlib import Path
+
+    text = Path(path).read_text(encoding="utf-8")
+    return text[text.index(BEGIN) : text.index(END) + len(END)]
+
+
 if __name__ == "__main__":
-    print(reference())
+    import sys
+
+    if sys.argv[1:2] == ["--write"]:
+        target = sys.argv[2] if len(sys.argv) > 2 else "README.md"
+        print(f"{target}: {'updated' if update_readme(target) else 'already up to date'}")
+    else:
+        print(reference())
