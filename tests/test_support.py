@@ -425,3 +425,21 @@ def test_validate_finds_nothing_hanging_free(base):
     # and without struts the same checks do fail: they can tell
     bare = print_mesh(stand(_solid(_ruffled_disk()), StandOptions(base=base, supports="none", orient="none")))
     assert check_overhang(bare, printer).entry["status"] == "fail"
+
+
+def test_recipe_section_round_trips_through_the_loader():
+    """A recipe's support section, as YAML gives it, reaches the stage unchanged."""
+    import json
+
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    data = {"surface": {"kind": "disk", "radius": 1.0, "edge_length": 0.2}, "support": {"orient": [0, 90, 0], "base": "rim"}}
+    recipe = load_recipe(None, data=data)
+    params = json.loads(json.dumps(stage.params(recipe)))
+    assert params["orient"] == [0.0, 90.0, 0.0] and params["base"] == "rim" and params["supports"] == "auto"
+    assert stage.Section(**params) == recipe.support
+    with pytest.raises(RecipeError, match="support.base"):
+        load_recipe(None, data={**data, "support": {"base": "raft"}})
+    recipe = load_recipe(None, data=data, overrides=["support.orient=none"])
+    assert stage.params(recipe)["orient"] == "none"

@@ -108,7 +108,9 @@ def _foot_ring(p: np.ndarray, so: StrutOptions, plan: BasePlan) -> np.ndarray:
     return np.column_stack([p[0] + r * np.cos(ang), p[1] + r * np.sin(ang), np.full(16, z)])
 
 
-def plan_struts(model, plan: BasePlan, vertices: np.ndarray, faces: np.ndarray, options: StandOptions):
+def plan_struts(
+    model, plan: BasePlan, vertices: np.ndarray, faces: np.ndarray, options: StandOptions, progress=None
+):
     """Support points and where each strut ends.
 
     Parameters
@@ -116,6 +118,7 @@ def plan_struts(model, plan: BasePlan, vertices: np.ndarray, faces: np.ndarray, 
     model : manifold3d.Manifold
         The model in print coordinates (lifted onto its base).
     vertices, faces : the same model as arrays (mm).
+    progress : fabkit.progress.Progress, optional
 
     Returns
     -------
@@ -127,7 +130,9 @@ def plan_struts(model, plan: BasePlan, vertices: np.ndarray, faces: np.ndarray, 
     rest = None if options.base == "pedestal" else plan.lift_mm
     sp = support_points(vertices, faces, so, rest, exclude=plan.contains)
     struts = []
-    for p in sp.points:
+    for i, p in enumerate(sp.points):
+        if progress is not None and i % 200 == 0:
+            progress.update(f"struts {i}/{len(sp.points)}", i / max(len(sp.points), 1))
         strut = _land(model, plan, p, so)
         if strut is not None and strut.bottom == "bed" and plan.contains is not None:
             ring = _foot_ring(p, so, plan)
@@ -305,7 +310,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     struts, dropped = [], 0
     if options.supports == "auto":
         say("finding support points")
-        struts, dropped = plan_struts(model, plan, V, F, options)
+        struts, dropped = plan_struts(model, plan, V, F, options, progress)
 
     overlap = plan.info.get("overlap_mm", 0.0)
     segment = 360.0 / so.circular_segments
