@@ -13,6 +13,7 @@ from fabkit.fab.orient import (
     euler_deg_from_rotation,
     figures,
     fibonacci_directions,
+    flat_directions,
     rotation_down_to,
     rotation_from_euler_deg,
     score_directions,
@@ -131,3 +132,14 @@ def test_auto_leaves_a_well_standing_model_alone():
 
     V, F = _mesh(m.Manifold.cube((10, 10, 10)))
     np.testing.assert_allclose(auto_orientation(V, F, 45.0), np.eye(3))
+
+
+def test_flat_directions_lie_along_the_thinnest_width():
+    import manifold3d as m
+
+    slab = m.Manifold.cube((40, 30, 3), True).rotate((30, 20, 0))
+    V, F = _mesh(slab)
+    D = flat_directions(V)
+    n = rotation_from_euler_deg([30, 20, 0]) @ [0, 0, 1]  # the slab's thin axis
+    np.testing.assert_allclose(np.abs(D @ n), 1.0, atol=1e-6)
+    np.testing.assert_allclose(D[0], -D[1])

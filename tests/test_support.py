@@ -443,3 +443,11 @@ def test_recipe_section_round_trips_through_the_loader():
         load_recipe(None, data={**data, "support": {"base": "raft"}})
     recipe = load_recipe(None, data=data, overrides=["support.orient=none"])
     assert stage.params(recipe)["orient"] == "none"
+
+
+def test_flat_lays_a_ruffled_disk_down():
+    s = stand(_solid(_ruffled_disk()), StandOptions(base="plate", supports="auto", orient="flat"))
+    check_body(s)
+    ext = s.info["extents_mm"]
+    # the disk (60 mm across, waving 16 mm) lies flat on its 2 mm plate: low, not standing on edge
+    assert ext[2] < 22 and min(ext[0], ext[1]) > 55

@@ -13,6 +13,9 @@ rotation):
 * contact area: faces within ``contact_mm`` of the lowest point that face down
   the same way; they rest on the bed (or the base).
 
+:func:`flat_directions` gives the two sides a model lies flat on (its thinnest
+width vertical), for disks and other sheets.
+
 :func:`auto_orientation` scores candidate "down" directions as Tweaker-3 does,
 preferring little overhang and much contact: ``(overhang + a0) / (contact +
 a0)``, with ``a0`` a small fraction of the surface area so that a model with no
@@ -251,3 +254,28 @@ def auto_orientation(
     _, _, score = score_directions(vertices, faces, D, overhang_deg)
     best = int(np.flatnonzero(score <= score.min() * (1 + 1e-9))[0])
     return rotation_down_to(D[best])
+
+
+def flat_directions(vertices: np.ndarray) -> np.ndarray:
+    """The two "down" directions that lay the model flat: along its thinnest width.
+
+    The width of the convex hull along a unit vector ``n`` is
+    ``max(v . n) - min(v . n)``; the smallest over the hull's facet normals is
+    the model's thickness when lying flat (exact for the minimum over facet
+    directions, which is where a flat print rests).
+
+    Returns
+    -------
+    (2, 3) float64
+        ``n`` and ``-n``; :func:`auto_orientation` picks the better side.
+    """
+    from scipy.spatial import ConvexHull
+
+    V = np.asarray(vertices, np.float64)
+    hull = ConvexHull(V)
+    normals = hull.equations[:, :3]
+    proj = V[hull.vertices] @ normals.T  # (h, f)
+    width = proj.max(axis=0) - proj.min(axis=0)
+    n = normals[int(np.argmin(width))]
+    n = n / np.linalg.norm(n)
+    return np.vstack([n, -n])

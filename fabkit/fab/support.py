@@ -3,7 +3,7 @@
 :func:`stand` is the support stage's work as a pure function of a
 :class:`~fabkit.mesh.Solid`. Steps:
 
-1. rotate (:mod:`fabkit.fab.orient`: ``"auto"``, ``"none"`` or Euler degrees),
+1. rotate (:mod:`fabkit.fab.orient`: ``"auto"``, ``"flat"``, ``"none"`` or Euler degrees),
    centre the bounding box on x = y = 0 and put the lowest point on z = 0;
 2. plan the base (:mod:`fabkit.fab.base`) and lift the model onto it;
 3. find the support points and where each strut ends, by a ray cast straight
@@ -34,6 +34,7 @@ from fabkit.fab.orient import (
     CONTACT_MM,
     auto_orientation,
     euler_deg_from_rotation,
+    flat_directions,
     face_areas_normals,
     figures,
     overhang_mask,
@@ -67,9 +68,10 @@ class StandOptions:
     ----------
     base : {"plate", "pedestal", "rim", "none"}
     supports : {"auto", "none"}
-    orient : "auto", "none" or (3,) Euler angles in degrees (see
+    orient : "auto", "flat", "none" or (3,) Euler angles in degrees (see
         :func:`fabkit.fab.orient.rotation_from_euler_deg`); "auto" on a
-        pedestal only chooses between up and upside down
+        pedestal only chooses between up and upside down; "flat" lays the
+        model on its thinnest width, the better side down
     base_options, strut_options : dimensions in mm
     """
 
@@ -96,7 +98,9 @@ def _rotation(orient, vertices, faces, overhang_deg, base: str) -> np.ndarray:
         if orient == "auto":
             dirs = PEDESTAL_DIRECTIONS if base == "pedestal" else None
             return auto_orientation(vertices, faces, overhang_deg, directions=dirs)
-        raise ValueError(f"orient must be 'auto', 'none' or [rx, ry, rz] degrees, got {orient!r}")
+        if orient == "flat":
+            return auto_orientation(vertices, faces, overhang_deg, directions=flat_directions(vertices))
+        raise ValueError(f"orient must be 'auto', 'flat', 'none' or [rx, ry, rz] degrees, got {orient!r}")
     return rotation_from_euler_deg(orient)
 
 

@@ -23,13 +23,13 @@ VERSION = 1
 class Section(SectionModel):
     """The ``support`` section of a recipe."""
 
-    orient: Union[Literal["auto", "none"], Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
+    orient: Union[Literal["auto", "flat", "none"], Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
         "auto",
         description=(
             "how the print lies on the bed: 'auto' (least overhang area, most bed contact, among the "
             "convex hull's large faces and 200 directions; on a pedestal only up or upside down), "
-            "'none' (as thickened), or [rx, ry, rz] in "
-            "degrees (about the fixed x, then y, then z axis)"
+            "'flat' (lying on its thinnest width, the better side down: disks and other sheets), "
+            "'none' (as thickened), or [rx, ry, rz] in degrees (about the fixed x, then y, then z axis)"
         ),
     )
     base: Literal["plate", "pedestal", "rim", "none"] = Field(
