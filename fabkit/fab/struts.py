@@ -16,9 +16,9 @@ in one ``Manifold.batch_boolean``.
 Support points (:func:`support_points`): faces steeper than ``overhang_deg``
 from the vertical and facing down, sampled evenly by area and thinned to one
 point per ``spacing_mm`` cube of space (the sample nearest the area centroid
-of the cube's overhang), and the
-mesh's local minima (vertices below all their neighbours), which need a strut
-whatever their slope.
+of the cube's overhang), and the mesh's local minima (vertices no higher than
+their neighbours, on the underside), which start an island in the slicer's
+layers whatever their slope.
 """
 
 from __future__ import annotations
@@ -33,7 +33,18 @@ from fabkit.fab.orient import face_areas_normals, overhang_mask
 
 @dataclass(frozen=True)
 class StrutOptions:
-    """Strut dimensions, mm, and the sampling of support points."""
+    """Strut dimensions, mm, and the sampling of support points.
+
+    Attributes
+    ----------
+    overhang_deg : degrees from the vertical beyond which a downward face needs holding
+    tip_mm, pillar_mm : diameters of the tip touching the model and of the pillar, mm
+    spacing_mm : side of the cubes of space that get one strut each, mm
+    head_mm : length of the cone from the pillar to the tip, mm
+    min_gap_mm : points this close above what the model rests on need no strut, mm
+    max_struts : most struts (the lowest points are kept)
+    circular_segments : sides of a strut's polygonal cross-section
+    """
 
     overhang_deg: float = 45.0
     tip_mm: float = 0.4
