@@ -2,8 +2,8 @@
 
 Every kind takes the oriented model (a ``manifold3d.Manifold`` in mm whose
 lowest point is at z = 0) and returns a :class:`BasePlan`: how far to lift the
-model, the base body in print coordinates (or None), and the height at which
-struts that come down over the base end on it.
+model, the base body in print coordinates (or None), and a test of which
+points lie inside it (struts that come down over the base end in it).
 
 The model always sinks ``overlap_mm`` into its base so that the union is one
 body (a model touching a plate at a single point would otherwise be a second
@@ -35,7 +35,12 @@ CLEAN_MM = 1e-3
 
 @dataclass(frozen=True)
 class BaseOptions:
-    """Dimensions of the base kinds, mm."""
+    """Dimensions of the base kinds, mm.
+
+    ``rim_probe_mm`` is the height of the model's bottom band whose shadow
+    makes the ring; ``overlap_mm`` how far the model sinks into its base (at
+    most half the base's height).
+    """
 
     base_height_mm: float = 2.0
     base_margin_mm: float = 3.0
@@ -57,8 +62,6 @@ class BasePlan:
         Height the model's lowest point is raised to.
     part : manifold3d.Manifold or None
         The base body, in print coordinates (its bottom at z = 0).
-    landing_z_mm : float
-        Struts coming down onto ``part`` from above end this far into it.
     info : dict
         Dimensions for the stage's report.
     contains : callable or None
@@ -68,7 +71,6 @@ class BasePlan:
 
     lift_mm: float
     part: Any
-    landing_z_mm: float = 0.0
     info: dict = field(default_factory=dict)
     contains: Callable[[np.ndarray], np.ndarray] | None = None
 
@@ -134,7 +136,6 @@ def _plate(model, opt: BaseOptions) -> BasePlan:
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
         part=part,
-        landing_z_mm=opt.base_height_mm - ov,
         info={"kind": "plate", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
         contains=_slab(outline, opt.base_height_mm),
     )
@@ -156,7 +157,6 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
         part=part,
-        landing_z_mm=opt.base_height_mm - ov,
         info={"kind": "rim", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
         contains=_slab(outline, opt.base_height_mm),
     )
@@ -205,7 +205,6 @@ def _pedestal(model, opt: BaseOptions) -> BasePlan:
     return BasePlan(
         lift_mm=lift,
         part=part,
-        landing_z_mm=opt.base_height_mm - ov,
         info={
             "kind": "pedestal",
             "height_mm": opt.base_height_mm,
@@ -218,7 +217,7 @@ def _pedestal(model, opt: BaseOptions) -> BasePlan:
 
 
 def _none(model, opt: BaseOptions) -> BasePlan:
-    return BasePlan(lift_mm=0.0, part=None, landing_z_mm=0.0, info={"kind": "none"})
+    return BasePlan(lift_mm=0.0, part=None, info={"kind": "none"})
 
 
 #: Base kinds by recipe name (``support.base``).
