@@ -149,3 +149,19 @@ def test_random_triangles_match_brute_force(seed):
     got = {tuple(p) for p in intersecting_pairs(V, F).tolist()}
     assert got == expected
     assert len(expected) > 0
+
+
+def test_nearly_coplanar_disjoint_faces_far_from_origin():
+    """Two faces of a gently curved sheet, 0.05 apart, in a large frame: no crossing.
+
+    Their planes differ by about 1e-9: a zero tolerance scaled to the whole
+    mesh once called some corners 'in the other plane' and found a false hit.
+    """
+    z = lambda x, y: -4.8 + 7e-4 * x + 1e-6 * x * x  # noqa: E731
+    A = [(0.5006, 0.4), (0.5006, 0.0), (0.4506, 0.0)]
+    B = [(0.4506, 0.8), (0.5006, 0.8), (0.4506, 0.4)]
+    V = np.array([(x, y, z(x, y)) for x, y in A + B] + [(12.0, 4.0, 5.0)])
+    F = np.array([[0, 1, 2], [3, 4, 5], [6, 6, 6]])
+    assert len(intersecting_pairs(V, F[:2])) == 0
+    # The far vertex only widens the frame (its face has zero area and takes no part).
+    assert len(intersecting_pairs(V, F)) == 0

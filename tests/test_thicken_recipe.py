@@ -1,0 +1,42 @@
+"""Thicken and simplify a real recipe end to end (the tiny pseudosphere of conftest)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fabkit.artifact import load
+from fabkit.fab.solidify import inspect_solid
+from fabkit.fab.walls import inward_thickness
+from fabkit.mesh import Solid
+
+
+def _artifact(cache: Path, stage: str) -> Solid:
+    arts = sorted((cache / stage).glob("*.art"))
+    assert len(arts) == 1, arts
+    return Solid.from_artifact(load(arts[0]))
+
+
+@pytest.mark.slow
+def test_tiny_pseudosphere_thickens_to_a_valid_solid(tiny_recipe, tmp_path):
+    from fabkit.runner import build
+
+    cache = tmp_path / "cache"
+    result = build(tiny_recipe, until="simplify", cache_dir=cache, prints_dir=tmp_path / "prints")
+    assert result.exit_code == 0, result.error
+    solid = _artifact(cache, "thicken")
+    t = solid.info["thickness_mm"]
+    rep = inspect_solid(solid.vertices, solid.faces)
+    assert rep.ok, rep
+    assert rep.genus == 1  # a band rolled up: the solid is a thick tube
+    assert max(solid.info["size_mm"]) == pytest.approx(40.0, abs=2 * t)
+    walls, _ = inward_thickness(solid.vertices, solid.faces, samples=1500)
+    assert walls.min() >= 0.9 * t
+    # Volume: about mid-surface area x wall, plus the two round rims.
+    assert 0.95 < solid.info["volume_over_area_thickness"] < 1.5
+    simplified = _artifact(cache, "simplify")
+    assert inspect_solid(simplified.vertices, simplified.faces).ok
+    assert simplified.info["faces"] <= 20000
+    assert np.all(np.isin(np.unique(simplified.face_labels), np.unique(solid.face_labels)))
