@@ -102,8 +102,7 @@ def build_shell(
     if len(boundary):
         i, j, f = boundary[:, 0], boundary[:, 1], boundary[:, 2]
         bv = np.unique(boundary[:, :2])
-        # Rings of rim vertices from the outer sheet (ring 0) to the inner (ring K).
-        ring_index = [np.arange(n), None]  # ring 0 = top vertex ids
+        # Rings of rim vertex ids, from the outer sheet (ring 0) to the inner (the last).
         if rim == "round":
             out_dir = geo.rim_directions(V, vn, boundary)
             centre = V[bv] + (0.5 * (h_out[bv] - h_in[bv]))[:, None] * vn[bv]
@@ -121,7 +120,6 @@ def build_shell(
             ids.append(np.arange(n) + n)
         else:
             ids = [np.arange(n), np.arange(n) + n]
-        del ring_index
         for r in range(len(ids) - 1):
             a, b = ids[r], ids[r + 1]
             ti, tj, bi, bj = a[i], a[j], b[i], b[j]

@@ -10,6 +10,10 @@ from fabkit.fab.scale import extents
 from fabkit.fab.scale import scale_mm as _scale_mm
 
 
+#: Rays cast inward from random surface points to measure the walls.
+WALL_SAMPLES = 2000
+
+
 def _compact(V: np.ndarray, F: np.ndarray):
     used = np.unique(F)
     lut = np.full(len(V), -1, np.int64)
@@ -47,7 +51,9 @@ def thicken_surface(
         carry their boundary face's label), and ``info``: ``scale_mm``,
         ``thickness_mm``, ``size_mm`` (the solid's extents, (3,)), ``volume_mm3``,
         ``area_mm2``, ``surface_area_mm2`` (mid-surface), ``faces``, ``genus``,
-        ``method``, ``rim``, ``seconds`` and the offset's figures.
+        ``method``, ``rim``, ``wall_min_mm`` and ``wall_p01_mm`` (by rays cast
+        inward from ``WALL_SAMPLES`` random points), ``seconds`` and the
+        offset's figures.
 
     Raises
     ------
@@ -100,6 +106,9 @@ def thicken_surface(
             "the thickened solid is not printable: " + "; ".join(problems),
             hint="thicken.thickness_mm or thicken.size_mm",
         )
+    from fabkit.fab.walls import inward_thickness
+
+    walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES)
     labels = np.asarray(surface.face_labels, np.int32)[shell.source_face]
     mid_area = mesh_area(V, F)
     ext = extents(Vs)
@@ -117,6 +126,9 @@ def thicken_surface(
         "method": "offset-split",
         "rim": rim,
         "label_names": list(surface.label_names),
+        "wall_min_mm": float(walls.min()),
+        "wall_p01_mm": float(np.quantile(walls, 0.01)),
+        "wall_samples": int(len(walls)),
         "seconds": round(time.monotonic() - t0, 3),
         **shell.info,
     }
