@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from fabkit.errors import StageFailed
+from fabkit.fab.check_surface import require_clearance
 from fabkit.fab.clearance import clearance
 from fabkit.fab.thicken_samples import as_pipeline, grid_faces, height_field, spherical_cap
 from fabkit.stages import check
@@ -13,7 +14,7 @@ from fabkit.stages import check
 
 def _params(**kw):
     p = check.Section(**{k: v for k, v in kw.items() if k in check.Section.model_fields}).model_dump(mode="json")
-    p.update({"size_mm": None, "scale_mm": 1.0, "thickness_mm": 1.6})
+    p.update({"size_mm": None, "scale_mm": 1.0})
     p.update({k: v for k, v in kw.items() if k not in check.Section.model_fields})
     return p
 
@@ -71,24 +72,41 @@ def test_fold_closer_than_wall_fails_on_clearance():
     V, F = _folded_strip(gap=1.0)
     c = clearance(V, F, 1.6)
     assert c.min_distance == pytest.approx(1.0, abs=1e-6)
+    info = check.run(_params(), _inputs(V, F), None).info
+    assert info["min_clearance_mm"] == pytest.approx(1.0, abs=1e-6)
     with pytest.raises(StageFailed, match="1.00 mm close") as err:
-        check.run(_params(), _inputs(V, F), None)
+        require_clearance(info, 1.6)
     assert "thicken.size_mm" in err.value.hint
+    require_clearance(info, 0.9)  # a thinner wall fits
+    allowed = check.run(_params(allow=True), _inputs(V, F), None).info
+    require_clearance(allowed, 1.6)  # check.allow: true builds anyway
 
 
 def test_fold_wider_than_wall_passes():
     V, F = _folded_strip(gap=2.5)
     art = check.run(_params(), _inputs(V, F), None)
     assert art.info["ok"] is True
-    assert art.info["min_clearance_mm"] is None or art.info["min_clearance_mm"] >= 2.5 - 1e-6
+    assert art.info["min_clearance_mm"] == pytest.approx(2.5, abs=1e-6)
+    require_clearance(art.info, 1.6)
+    with pytest.raises(StageFailed, match="2.50 mm close"):
+        require_clearance(art.info, 3.0)
 
 
 def test_scale_turns_a_fine_fold_into_a_thin_one():
     """The same surface passes at 3 mm per unit and fails at 1 mm per unit (gap 0.8 units)."""
     V, F = _folded_strip(gap=0.8, length=8.0, width=2.0, step=0.1)
-    assert check.run(_params(scale_mm=3.0), _inputs(V, F), None).info["ok"] is True
+    require_clearance(check.run(_params(scale_mm=3.0), _inputs(V, F), None).info, 1.6)
     with pytest.raises(StageFailed):
-        check.run(_params(scale_mm=1.0), _inputs(V, F), None)
+        require_clearance(check.run(_params(scale_mm=1.0), _inputs(V, F), None).info, 1.6)
+
+
+def test_wall_beyond_the_measured_distance_is_refused():
+    V, F = spherical_cap(20.0, 0.8, rings=12)
+    info = check.run(_params(clearance_search_mm=2.0), _inputs(V, F), None).info
+    assert info["min_clearance_mm"] is None
+    with pytest.raises(StageFailed, match="measured to") as err:
+        require_clearance(info, 2.5)
+    assert "check.clearance_search_mm" in err.value.hint
 
 
 def test_params_read_thicken():
@@ -99,4 +117,7 @@ def test_params_read_thicken():
 
     R.thicken = thicken.Section(thickness_mm=2.0, scale_mm=5.0)
     p = check.params(R)
-    assert p["thickness_mm"] == 2.0 and p["scale_mm"] == 5.0 and p["allow"] is False
+    assert p["scale_mm"] == 5.0 and p["allow"] is False
+    # the wall is the thicken stage's business: a new wall leaves the check's key alone
+    R.thicken = thicken.Section(thickness_mm=3.0, scale_mm=5.0)
+    assert check.params(R) == p

@@ -94,12 +94,14 @@ def test_ridge_tighter_than_half_the_wall():
 
 
 def test_stage_run_carries_labels_and_refuses_lattice():
-    from fabkit.stages import thicken
+    from fabkit.stages import check, thicken
 
     V, F = height_field(np.linspace(0, 4, 9), np.linspace(0, 4, 9), lambda x, y: 0.2 * x)
     labels = (V[F].mean(axis=1)[:, 0] > 2).astype(np.int32)
     s, e = as_pipeline(V, F, labels)
     inputs = {"surface": s.to_artifact(), "embed": e.to_artifact()}
+    cp = {**check.Section().model_dump(mode="json"), "size_mm": 40.0, "scale_mm": None}
+    inputs["check"] = check.run(cp, inputs, None)
     p = thicken.Section(size_mm=40.0, thickness_mm=1.0, rim="flat").model_dump(mode="json")
     art = thicken.run(p, inputs, None)
     ext = art.info["size_mm"]

@@ -9,7 +9,7 @@ def check_surface(
     surface,
     embedding,
     *,
-    thickness_mm: float,
+    search_mm: float = 5.0,
     size_mm: float | None = None,
     scale_mm: float | None = None,
     geodesic_edges: int = 8,
@@ -24,8 +24,9 @@ def check_surface(
     surface : fabkit.mesh.IntrinsicMesh
     embedding : fabkit.mesh.Embedding
         Positions in hyperbolic units.
-    thickness_mm : float
-        The wall: clearance below it fails.
+    search_mm : float
+        Clearance is measured up to this distance, mm (the thicken stage
+        compares it with the wall: see :func:`require_clearance`).
     size_mm, scale_mm : float or None
         Print scale, see :func:`fabkit.fab.scale.scale_mm`.
     geodesic_edges : int
@@ -47,7 +48,7 @@ def check_surface(
     Raises
     ------
     fabkit.errors.StageFailed
-        Self-intersections or clearance below the wall, unless ``allow``.
+        Self-intersections, unless ``allow``.
     """
     from fabkit.artifact import Artifact
     from fabkit.errors import StageFailed
@@ -71,9 +72,8 @@ def check_surface(
     ]
     if progress is not None:
         progress.update("clearance")
-    c = clearance(P, F, thickness_mm, geodesic_edges=geodesic_edges)
-    thin = c.min_distance is not None and c.min_distance < thickness_mm
-    ok = len(pairs) == 0 and not thin
+    c = clearance(P, F, search_mm, geodesic_edges=geodesic_edges, search=search_mm)
+    ok = len(pairs) == 0
     info = {
         "intersecting_pairs": int(len(pairs)),
         "intersecting_faces": int(len(faces_hit)),
@@ -82,9 +82,8 @@ def check_surface(
         "clearance_point_mm": None if c.point is None else [round(x, 4) for x in c.point],
         "clearance_vertices": None if c.pair is None else list(c.pair),
         "close_vertices": int(c.close_vertices),
-        "clearance_search_mm": c.search,
         "clearance_sources_capped": bool(c.sources_capped),
-        "thickness_mm": float(thickness_mm),
+        "clearance_search_mm": float(search_mm),
         "scale_mm": float(s),
         "allowed": bool(allow),
         "ok": bool(ok),
@@ -98,15 +97,47 @@ def check_surface(
                 f"({where[0]:.1f}, {where[1]:.1f}, {where[2]:.1f}) mm",
                 hint="embed.repulsion (push the sheets apart), or check.allow: true to build anyway",
             )
-        x, y, z = c.point
-        raise StageFailed(
-            f"parts of the surface far apart on it come {c.min_distance:.2f} mm close at "
-            f"({x:.1f}, {y:.1f}, {z:.1f}) mm, less than the {thickness_mm:.2f} mm wall "
-            f"({c.close_vertices} vertices too close)",
-            hint="embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), "
-            "thicken.thickness_mm (a thinner wall), or check.allow: true",
-        )
     return Artifact(
         arrays={"pairs": pairs.astype(np.int64).reshape(-1, 2), "points": points.astype(np.float64).reshape(-1, 3)},
         info=info,
     )
+
+
+def require_clearance(check_info: dict, thickness_mm: float) -> None:
+    """Refuse a wall that would fuse parts of the surface far apart on it.
+
+    Parameters
+    ----------
+    check_info : dict
+        The check stage's info (``min_clearance_mm``, ``clearance_point_mm``,
+        ``clearance_search_mm``, ``allowed``).
+    thickness_mm : float
+        The wall about to be built.
+
+    Raises
+    ------
+    fabkit.errors.StageFailed
+        The clearance is below the wall (or the wall exceeds the distance the
+        clearance was measured to), unless the check section allowed it.
+    """
+    from fabkit.errors import StageFailed
+
+    if check_info.get("allowed"):
+        return
+    gap = check_info.get("min_clearance_mm")
+    search = float(check_info.get("clearance_search_mm", 0.0))
+    if gap is None:
+        if thickness_mm > search:
+            raise StageFailed(
+                f"the {thickness_mm:.2f} mm wall is thicker than the {search:.2f} mm the clearance was measured to",
+                hint="check.clearance_search_mm (measure further), or check.allow: true",
+            )
+        return
+    if gap < thickness_mm:
+        x, y, z = check_info.get("clearance_point_mm") or (float("nan"),) * 3
+        raise StageFailed(
+            f"parts of the surface far apart on it come {gap:.2f} mm close at ({x:.1f}, {y:.1f}, {z:.1f}) mm, "
+            f"less than the {thickness_mm:.2f} mm wall: the walls would fuse",
+            hint="embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), "
+            "thicken.thickness_mm (a thinner wall), or check.allow: true",
+        )

@@ -40,7 +40,11 @@ STAGES: tuple[StageSpec, ...] = (
     StageSpec("surface", (), "mesh the region and give every spring its exact intrinsic length"),
     StageSpec("embed", ("surface",), "find positions in R^3 whose edge lengths match the targets"),
     StageSpec("check", ("surface", "embed"), "find self-intersections and measure clearance at print scale"),
-    StageSpec("thicken", ("surface", "embed"), "scale to mm and make a watertight solid of the wall thickness"),
+    StageSpec(
+        "thicken",
+        ("surface", "embed", "check"),
+        "scale to mm and make a watertight solid of the wall thickness (refused where the clearance is below it)",
+    ),
     StageSpec("simplify", ("thicken",), "reduce the face count, keeping the solid manifold"),
     StageSpec("support", ("simplify",), "orient, add base and supports, stand on z = 0"),
     StageSpec(

@@ -31,15 +31,27 @@ class Section(SectionModel):
         ),
     )
     max_examples: int = Field(20, ge=0, le=10000, description="how many intersections the report lists (count)")
+    clearance_search_mm: float = Field(
+        5.0,
+        gt=0,
+        le=100,
+        description="clearance is measured up to this distance, mm; the thicken stage refuses a wall thicker than the "
+        "clearance found (or than this distance, when nothing came closer)",
+    )
 
 
 def params(recipe) -> dict:
-    """The check section plus the print scale and wall read from ``thicken``."""
+    """The check section plus the print scale read from ``thicken``.
+
+    The wall thickness is not read here: the clearance is measured up to
+    ``clearance_search_mm`` whatever the wall, and the thicken stage compares
+    it with ``thicken.thickness_mm``, so a new wall reruns thicken and what
+    follows, not this stage.
+    """
     out = recipe.check.model_dump(mode="json")
     th = recipe.thicken
     out["size_mm"] = None if th.size_mm is None else float(th.size_mm)
     out["scale_mm"] = None if th.scale_mm is None else float(th.scale_mm)
-    out["thickness_mm"] = float(th.thickness_mm)
     return out
 
 
@@ -53,7 +65,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     return check_surface(
         surface,
         embedding,
-        thickness_mm=float(params["thickness_mm"]),
+        search_mm=float(params["clearance_search_mm"]),
         size_mm=params.get("size_mm"),
         scale_mm=params.get("scale_mm"),
         geodesic_edges=int(params.get("geodesic_edges", 8)),

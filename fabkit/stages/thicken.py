@@ -46,6 +46,7 @@ def params(recipe) -> dict:
     return recipe.thicken.model_dump(mode="json")
 
 
+
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     """Thicken the embedded surface; see :func:`fabkit.fab.thicken_stage.thicken_surface`."""
     from fabkit.errors import StageFailed
@@ -58,6 +59,9 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
             "thicken.mode 'lattice' is not implemented yet: only whole-surface walls can be printed",
             hint="thicken.mode: solid",
         )
+    from fabkit.fab.check_surface import require_clearance
+
+    require_clearance(inputs["check"].info, p.thickness_mm)
     surface = IntrinsicMesh.from_artifact(inputs["surface"])
     embedding = Embedding.from_artifact(inputs["embed"])
     solid = thicken_surface(
