@@ -259,10 +259,21 @@ def test_struts_can_land_on_the_model():
     assert s.info["supports_landing"]["bed"] > 0
 
 
-def test_pedestal_auto_keeps_the_model_upright_or_flips_it():
-    s = stand(_solid(_ruffled_disk()), StandOptions(base="pedestal", supports="none", orient="auto"))
+@pytest.mark.parametrize("base", ["pedestal", "rim"])
+def test_pedestal_and_rim_auto_keep_the_model_upright_or_flip_it(base):
+    s = stand(_solid(_ruffled_disk()), StandOptions(base=base, supports="none", orient="auto"))
     R = np.array(s.info["orientation"]["matrix"])
     assert abs((R @ [0, 0, 1])[2]) == pytest.approx(1.0)
+
+
+def test_rim_auto_stands_a_flared_tube_on_its_wide_end(tube):
+    """Neither end overhangs (the walls lean 11 degrees): the wider ring, more contact, goes down."""
+    s = stand(tube, StandOptions(base="rim", supports="none", orient="auto"))
+    R = np.array(s.info["orientation"]["matrix"])
+    np.testing.assert_allclose(R @ [0, 0, 1], [0, 0, -1], atol=1e-9)  # turned over: flare down
+    assert s.info["overhang_area_mm2"]["before"] == pytest.approx(0.0, abs=1e-6)
+    # the ring under it: the flare's annulus (radii 12.1 and 14) widened by 3 mm on each side
+    assert s.info["base"]["area_mm2"] == pytest.approx(np.pi * (17**2 - 9.1**2), rel=0.04)
 
 
 def test_output_is_slicer_ready(tmp_path):

@@ -55,9 +55,12 @@ SLIVER_MM = 10 * TOL.weld_mm
 #: vertices that coincide in float32.
 UNION_ATTEMPTS = 4
 
-#: ``orient: auto`` on a pedestal only chooses between the model's up and
-#: upside down: a pedestal holds a disk or a coral as it was made, from below.
-PEDESTAL_DIRECTIONS = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+#: ``orient: auto`` on a pedestal or a rim only chooses between the model's
+#: up and upside down: a pedestal holds a disk or a coral as it was made,
+#: from below, and a rim stands a pseudosphere or a lantern on one of the
+#: boundaries its axis ends in.
+AXIAL_DIRECTIONS = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+AXIAL_BASES = ("pedestal", "rim")
 
 
 @dataclass(frozen=True)
@@ -70,7 +73,7 @@ class StandOptions:
     supports : {"auto", "none"}
     orient : "auto", "flat", "none" or (3,) Euler angles in degrees (see
         :func:`fabkit.fab.orient.rotation_from_euler_deg`); "auto" on a
-        pedestal only chooses between up and upside down; "flat" lays the
+        pedestal or a rim only chooses between up and upside down; "flat" lays the
         model on its thinnest width, the better side down
     base_options, strut_options : dimensions in mm
     """
@@ -96,7 +99,7 @@ def _rotation(orient, vertices, faces, overhang_deg, base: str) -> np.ndarray:
         if orient == "none":
             return np.eye(3)
         if orient == "auto":
-            dirs = PEDESTAL_DIRECTIONS if base == "pedestal" else None
+            dirs = AXIAL_DIRECTIONS if base in AXIAL_BASES else None
             return auto_orientation(vertices, faces, overhang_deg, directions=dirs)
         if orient == "flat":
             return auto_orientation(vertices, faces, overhang_deg, directions=flat_directions(vertices))

@@ -27,7 +27,7 @@ class Section(SectionModel):
         "auto",
         description=(
             "how the print lies on the bed: 'auto' (least overhang area, most bed contact, among the "
-            "convex hull's large faces and 200 directions; on a pedestal only up or upside down), "
+            "convex hull's large faces and 200 directions; on a pedestal or a rim only up or upside down), "
             "'flat' (lying on its thinnest width, the better side down: disks and other sheets), "
             "'none' (as thickened), or [rx, ry, rz] in degrees (about the fixed x, then y, then z axis)"
         ),
