@@ -123,8 +123,10 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
     if explain:
         console.print(f"[bold]{res.recipe}[/] (prints/{res.name}/)")
         for p in res.stages:
-            verdict = "[yellow]would run[/]" if p.run else "[dim]up to date[/]"
-            console.print(f"  {p.name:9s} {verdict:>10s}  {p.reason}")
+            if p.run:
+                console.print(f"  {p.name:9s} [yellow]would run[/]   {p.reason}")
+            else:
+                console.print(f"  {p.name:9s} [dim]up to date[/]")
         return
     if show_stages and not quiet:
         for p in res.stages:
