@@ -50,8 +50,15 @@ SHIFT = 0.7
 TILT = True
 TILT_CAP = 1.5
 
+#: The offset directions are vertex normals smoothed over this many walls (0: none; smoothing
+#: lets edge-scale bumps through but tilts the rim, so it is off until the rim follows it).
+NORMAL_WIDTH = 0.0
+
 #: Changes of the split spread over this many wall thicknesses.
 SMOOTH_WIDTH = 2.0
+
+#: Rounds without fewer bad faces before a vertex folding on both sides is given up.
+STUCK_ROUNDS = 8
 
 #: Segments of a round rim's half-circle.
 RIM_SEGMENTS = 8
@@ -243,15 +250,24 @@ def thicken_offset(
     if np.any(area <= 0):
         raise ThickenError(f"{int(np.sum(area <= 0))} faces have zero area; the embedding is degenerate there")
     vn = geo.vertex_normals(V, F, fn)
+    A = geo.vertex_neighbours(F, n)
+    edge = float(np.median(np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1)))
+    if NORMAL_WIDTH > 0:
+        # Offset along normals smoothed over a fraction of the wall: bumps and
+        # kinks at the scale of an edge then show on both sheets instead of
+        # folding them.
+        ns = _Smoother(A, NORMAL_WIDTH * t / max(edge, 1e-12))
+        sm = np.column_stack([ns(vn[:, k]) for k in range(3)])
+        length = np.linalg.norm(sm, axis=1)
+        vn = np.where((length > 1e-6)[:, None], sm / np.maximum(length, 1e-300)[:, None], vn)
     cmin = geo.min_face_cosine(F, fn, vn, n)
     mitre = 1.0 / np.clip(cmin, 1.0 / MITRE_CAP, 1.0)
     total = t * mitre
     alpha = np.full(n, 0.5)
     lo, hi = np.zeros(n), np.ones(n)
-    A = geo.vertex_neighbours(F, n)
-    edge = float(np.median(np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1)))
     smoother = None
     rounds = 0
+    stuck, best_bad = 0, np.inf
     pairs = np.zeros((0, 2), np.int64)
     for rounds in range(1, max_rounds + 1):
         top = V + (alpha * total)[:, None] * vn
@@ -283,10 +299,16 @@ def thicken_offset(
         vb = np.zeros(n, bool)
         vt[F[bad_top].ravel()] = True
         vb[F[bad_bot].ravel()] = True
-        # Bounds only tighten, so the split converges; smoothing moves within them.
-        hi = np.where(vt, np.minimum(hi, alpha * SHIFT), hi)
-        lo = np.where(vb, np.maximum(lo, 1.0 - (1.0 - alpha) * SHIFT), lo)
-        clash = lo > hi
+        # A vertex of bad faces on both sides this round keeps its bounds: its
+        # neighbours' moves may free it. Bounds only tighten, so the split
+        # converges; smoothing moves within them.
+        both = vt & vb
+        hi = np.where(vt & ~both, np.minimum(hi, alpha * SHIFT), hi)
+        lo = np.where(vb & ~both, np.maximum(lo, 1.0 - (1.0 - alpha) * SHIFT), lo)
+        bad_now = int(bad_top.sum() + bad_bot.sum())
+        stuck = stuck + 1 if bad_now >= best_bad else 0
+        best_bad = min(best_bad, bad_now)
+        clash = (lo > hi) | (both & (stuck >= STUCK_ROUNDS))
         if np.any(clash):
             where = V[np.flatnonzero(clash)[0]]
             raise ThickenError(
