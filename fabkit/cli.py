@@ -23,7 +23,10 @@ class ExitCode(IntEnum):
 def _console(quiet: bool = False, stderr: bool = False):
     from rich.console import Console
 
-    return Console(stderr=stderr, quiet=quiet, highlight=False, soft_wrap=True)
+    console = Console(stderr=stderr, quiet=quiet, highlight=False)
+    if not console.is_terminal:
+        console.width = 120  # logs: wide enough for the summary table's messages
+    return console
 
 
 def _err(text: str) -> None:
@@ -144,7 +147,7 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
         state = "written" if res.published else "up to date"
         console.print(f"  outputs {state} in {where}/: " + ", ".join(p.name for p in res.outputs))
     if quiet and res.exit_code == 0 and res.report is not None:
-        console.print(f"{res.name}: ok")
+        click.echo(f"{res.name}: ok")
 
 
 @cli.command()
