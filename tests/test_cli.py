@@ -1,0 +1,71 @@
+"""The command line: help for every command, version, recipes, clean."""
+
+import subprocess
+import sys
+
+import pytest
+from click.testing import CliRunner
+
+from fabkit import __version__
+from fabkit.cli import cli
+
+
+@pytest.mark.parametrize("args", [["--help"], ["build", "--help"], ["check", "--help"], ["recipes", "--help"], ["clean", "--help"]])
+def test_every_command_has_help(args):
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 0
+    assert "Usage:" in res.output
+    if args[0] == "build":
+        for option in ("--set", "--explain", "--dry-run", "--force", "--until", "--jobs", "--quiet"):
+            assert option in res.output
+
+
+def test_version_and_module_entry_point():
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0
+    assert proc.stdout.strip() == f"fabkit, version {__version__}"
+
+
+def test_recipes_lists_every_ready_recipe(repo_root):
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=repo_root, capture_output=True, text=True)
+    assert proc.returncode == 0
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == len(list((repo_root / "recipes").glob("*.yaml")))
+    assert any(line.startswith("recipes/pseudosphere.yaml") and "pseudosphere" in line for line in lines)
+
+
+def test_recipes_outside_the_project_says_so(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "no recipes" in proc.stderr
+
+
+def test_clean_removes_one_print_and_refuses_paths(tmp_path):
+    (tmp_path / "prints" / "a").mkdir(parents=True)
+    (tmp_path / "prints" / "a" / "a.stl").write_bytes(b"x")
+    (tmp_path / "prints" / "b").mkdir()
+    res = CliRunner().invoke(cli, ["clean", "a", "--prints", str(tmp_path / "prints"), "--cache", str(tmp_path / "c")])
+    assert res.exit_code == 0
+    assert not (tmp_path / "prints" / "a").exists()
+    assert (tmp_path / "prints" / "b").exists()
+    res = CliRunner().invoke(cli, ["clean", "../b", "--prints", str(tmp_path / "prints"), "--cache", str(tmp_path / "c")])
+    assert res.exit_code == 2
+    assert (tmp_path / "prints" / "b").exists()
+
+
+def test_bad_until_is_one_line(tmp_path, tiny_recipe):
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(tiny_recipe), "--until", "paint"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0
+    assert "expected one of: surface" in proc.stderr
+
+
+def test_check_on_a_text_file_is_one_line(tmp_path):
+    bad = tmp_path / "notes.stl"
+    bad.write_text("this is not a mesh\n")
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "check", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in proc.stderr
