@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Sources per Dijkstra batch (bounds memory to batch x vertices floats).
-_DIJKSTRA_BATCH = 64
+#: Sources per Dijkstra batch (memory: batch x the vertices near them, floats).
+_DIJKSTRA_BATCH = 128
 
 
 @dataclass
@@ -112,37 +112,54 @@ def clearance(
         return empty
     pairs = np.concatenate(parts)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
-    if len(pairs) == 0:
+    pairs = np.sort(pairs, axis=1)
+    nv = np.int64(len(P))
+    key = np.sort(pairs[:, 0] * nv + pairs[:, 1])
+    key = key[np.r_[True, key[1:] != key[:-1]]] if len(key) else key
+    if len(key) == 0:
         return empty
-    i, j = pairs[:, 0], pairs[:, 1]
+    i, j = key // nv, key % nv
     d = np.linalg.norm(P[j] - P[i], axis=1)
     order = np.argsort(d, kind="stable")
     i, j, d = i[order], j[order], d[order]
     need = np.maximum(geodesic_edges * edge, 2.0 * d)  # far iff path > need
     limit = float(max(geodesic_edges * edge, 2.0 * search))
 
-    # Sources in order of their closest pair.
-    _, first = np.unique(i, return_index=True)
+    # Sources: the closest pairs' first (when capped), then in space order so
+    # that each batch searches a small region.
+    by_i = np.argsort(i, kind="stable")
+    si = i[by_i]
+    first = by_i[np.r_[True, si[1:] != si[:-1]]]  # each vertex's closest pair
     sources = i[np.sort(first)]
     capped = len(sources) > max_sources
     sources = sources[:max_sources]
-    rank = np.full(len(P), -1, np.int64)
+    cell = np.floor((P[sources] - P.min(axis=0)) / max(limit, 1e-12)).astype(np.int64)
+    sources = sources[np.lexsort((cell[:, 2], cell[:, 1], cell[:, 0]))]
+    rank = np.full(len(P), len(sources), np.int64)
     rank[sources] = np.arange(len(sources))
+    by_rank = np.argsort(rank[i], kind="stable")  # pairs grouped by their source's batch
+    sorted_rank = rank[i][by_rank]
     far = np.zeros(len(i), bool)
-    tested = np.zeros(len(i), bool)
     best = None
+    lut = np.full(len(P), -1, np.int64)
     for s in range(0, len(sources), _DIJKSTRA_BATCH):
         chunk = sources[s : s + _DIJKSTRA_BATCH]
-        sel = np.flatnonzero((rank[i] >= s) & (rank[i] < s + len(chunk)))
+        sel = by_rank[np.searchsorted(sorted_rank, s) : np.searchsorted(sorted_rank, s + len(chunk))]
         if best is not None:
             sel = sel[d[sel] < max(best, threshold)]
         if len(sel) == 0:
             continue
-        dist = dijkstra(G, directed=False, indices=chunk, limit=limit)
-        path = dist[rank[i[sel]] - s, j[sel]]
+        # A path no longer than lim stays within lim of its source in space:
+        # search only the vertices in the chunk's box grown by lim.
+        lim = float(need[sel].max())
+        lo_box = P[chunk].min(axis=0) - lim
+        hi_box = P[chunk].max(axis=0) + lim
+        sub = np.flatnonzero(np.all((P >= lo_box) & (P <= hi_box), axis=1))
+        lut[sub] = np.arange(len(sub))
+        dist = dijkstra(G[sub][:, sub], directed=False, indices=lut[chunk], limit=lim)
+        path = dist[rank[i[sel]] - s, lut[j[sel]]]
+        lut[sub] = -1
         far[sel] = path > need[sel]
-        tested[sel] = True
         hits = sel[far[sel]]
         if len(hits):
             k = hits[np.argmin(d[hits])]
