@@ -33,6 +33,7 @@ def outputs_for(name: str) -> list[str]:
 def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path], dict, bool]:
     """Write the print, the embedded surface and the report; returns (paths, report, whether anything was written)."""
     folder = Path(folder)
+    remove_stale_temporaries(folder)
     keys = {name: runner.plans[name].key for name in runner.order}
     manifest_path = folder / MANIFEST
     expected = [folder / f for f in outputs_for(recipe.name)]
@@ -78,6 +79,18 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
     names = [f for f, _ in files]
     atomic_write_bytes(manifest_path, json.dumps({"keys": keys, "files": names}, indent=1).encode())
     return [folder / f for f in names], report, True
+
+
+def remove_stale_temporaries(folder: Path) -> list[Path]:
+    """Delete the temporary files a killed build left behind (``.NAME.*.tmp``); they are never outputs."""
+    removed = []
+    for tmp in Path(folder).glob(".*.tmp"):
+        try:
+            tmp.unlink()
+            removed.append(tmp)
+        except FileNotFoundError:
+            pass
+    return removed
 
 
 def _plain(obj):
