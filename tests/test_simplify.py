@@ -32,6 +32,8 @@ def test_reduces_and_stays_manifold(cap_solid):
     assert hausdorff(cap_solid.vertices, cap_solid.faces, out.vertices, out.faces, samples=5000) <= dev * 1.5 + 1e-6
     np.testing.assert_allclose(out.info["volume_mm3"], cap_solid.info["volume_mm3"], rtol=0.02)
     assert len(out.face_labels) == len(out.faces)
+    # Walls re-measured on the reduced mesh: thinner by at most about the deviation.
+    assert out.info["wall_min_mm"] >= 1.6 - 2 * dev - 0.1
 
 
 def test_small_solid_passes_through(cap_solid):

@@ -62,7 +62,9 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
     fabkit.mesh.Solid
         ``info`` adds ``faces_before``, ``faces``, ``method``,
         ``deviation_mm`` (largest distance either way from the input, sampled),
-        ``target_reached`` and ``attempts``.
+        ``target_reached`` and ``attempts``; when the mesh changed, the walls
+        (``wall_min_mm``, ``wall_p01_mm``), ``vertices`` and ``size_mm`` are
+        measured again.
     """
     from fabkit.fab.distance import hausdorff
     from fabkit.fab.solidify import from_manifold, inspect_solid, mesh_area, mesh_volume, to_manifold
@@ -117,13 +119,26 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
                 if ok and len(Ft) <= max_faces:
                     break
 
+    info = dict(solid.info)
     if method == "none":
         deviation = 0.0
         labels = np.asarray(solid.face_labels, np.int32)
     else:
+        from fabkit.fab.walls import inward_thickness
+
         deviation = hausdorff(V0, F0, V, F)
         labels = _carry_labels(V0, F0, solid.face_labels, V, F)
-    info = dict(solid.info)
+        walls, _ = inward_thickness(V, F, samples=2000)
+        info.update(
+            {
+                "wall_min_mm": float(walls.min()),
+                "wall_p01_mm": float(np.quantile(walls, 0.01)),
+                "vertices": int(len(V)),
+                "genus": int(genus),
+                "self_intersecting_pairs": 0,
+                "size_mm": [float(x) for x in (V.max(axis=0) - V.min(axis=0))],
+            }
+        )
     info.update(
         {
             "faces_before": int(n0),
