@@ -51,7 +51,8 @@ TILT = True
 TILT_CAP = 1.5
 
 #: The offset directions are vertex normals smoothed over this many walls (0: none; smoothing
-#: lets edge-scale bumps through but tilts the rim, so it is off until the rim follows it).
+#: lets edge-scale bumps through, but near a flat rim a few inward rays still measure thin, so it
+#: is off by default).
 NORMAL_WIDTH = 0.0
 
 #: Changes of the split spread over this many wall thicknesses.
@@ -142,12 +143,12 @@ def build_shell(
     )
 
 
-def _folded(V: np.ndarray, F: np.ndarray, fn: np.ndarray, area: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """(m,) bool: offset triangles P[F] that turned over (or nearly) against their face's normal."""
+def _folded(V: np.ndarray, F: np.ndarray, fn: np.ndarray, area: np.ndarray, P: np.ndarray, ratio: float = None) -> np.ndarray:
+    """(m,) bool: offset triangles P[F] that turned over (or nearly: below ``ratio``, default FOLD_RATIO) against their face."""
     T = P[F]
     c = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
     signed = 0.5 * np.einsum("ij,ij->i", c, fn)
-    return signed < FOLD_RATIO * area
+    return signed < (FOLD_RATIO if ratio is None else ratio) * area
 
 
 def _tilt_factor(V, F, fn, area, h, n_vertices: int) -> np.ndarray:
@@ -259,7 +260,14 @@ def thicken_offset(
         ns = _Smoother(A, NORMAL_WIDTH * t / max(edge, 1e-12))
         sm = np.column_stack([ns(vn[:, k]) for k in range(3)])
         length = np.linalg.norm(sm, axis=1)
-        vn = np.where((length > 1e-6)[:, None], sm / np.maximum(length, 1e-300)[:, None], vn)
+        smoothed = np.where((length > 1e-6)[:, None], sm / np.maximum(length, 1e-300)[:, None], vn)
+        if len(boundary):
+            # Keep the rim square to the surface: no lean out of or into it at the boundary.
+            out_dir = geo.rim_directions(V, vn, boundary)
+            bv = np.unique(boundary[:, :2])
+            m = smoothed[bv] - np.einsum("ij,ij->i", smoothed[bv], out_dir[bv])[:, None] * out_dir[bv]
+            smoothed[bv] = m / np.maximum(np.linalg.norm(m, axis=1), 1e-300)[:, None]
+        vn = smoothed
     cmin = geo.min_face_cosine(F, fn, vn, n)
     mitre = 1.0 / np.clip(cmin, 1.0 / MITRE_CAP, 1.0)
     total = t * mitre
@@ -268,6 +276,7 @@ def thicken_offset(
     smoother = None
     rounds = 0
     stuck, best_bad = 0, np.inf
+    accepted_folds = 0
     pairs = np.zeros((0, 2), np.int64)
     for rounds in range(1, max_rounds + 1):
         top = V + (alpha * total)[:, None] * vn
@@ -309,6 +318,16 @@ def thicken_offset(
         stuck = stuck + 1 if bad_now >= best_bad else 0
         best_bad = min(best_bad, bad_now)
         clash = (lo > hi) | (both & (stuck >= STUCK_ROUNDS))
+        if np.any(clash) and shell is None and check_intersections:
+            # The nearly-folded faces may still be fine: accept the sheets if
+            # no offset face is turned over and the shell does not cross itself.
+            if not (_folded(V, F, fn, area, top, 0.0).any() or _folded(V, F, fn, area, bot, 0.0).any()):
+                trial = build_shell(V, F, vn, alpha * total, (1 - alpha) * total, boundary, rim)
+                trial_pairs = intersecting_pairs(trial.vertices, trial.faces)
+                if len(trial_pairs) == 0:
+                    pairs = trial_pairs
+                    accepted_folds = int(bad_top.sum() + bad_bot.sum())
+                    break
         if np.any(clash):
             where = V[np.flatnonzero(clash)[0]]
             raise ThickenError(
@@ -337,5 +356,6 @@ def thicken_offset(
         "mitre_max": float(mitre[used].max()),
         "mitre_capped_vertices": int(np.sum(cmin[used] < 1.0 / MITRE_CAP)),
         "self_intersecting_pairs": int(len(pairs)) if check_intersections else -1,
+        "nearly_folded_faces": int(accepted_folds),
     }
     return shell
