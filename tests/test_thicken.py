@@ -120,3 +120,21 @@ def test_input_not_mutated():
     np.testing.assert_array_equal(e.positions, before[0])
     np.testing.assert_array_equal(s.faces, before[1])
     assert mesh_area(V, F) > 0
+
+
+@pytest.mark.parametrize("sigma", [0.02, 0.04, 0.16])
+def test_rough_sheet_valid_or_refused(sigma):
+    """A wavy sheet with random bumps: either a valid solid with full walls, or a clear refusal."""
+    rng = np.random.default_rng(1)
+    V, F = height_field(np.linspace(0, 20, 41), np.linspace(0, 20, 41), lambda x, y: 1.5 * np.sin(x / 1.5) * np.cos(y / 2))
+    V = V + rng.normal(0, sigma, V.shape)
+    s, e = as_pipeline(V, F)
+    try:
+        sol = thicken_surface(s, e, thickness_mm=T_MM, scale_mm=1.0)
+    except StageFailed as exc:
+        assert sigma > 0.1, exc  # measured: bumps of 0.02-0.04 mm thicken, 0.16 mm on 0.5 mm edges do not
+        assert "thicken.thickness_mm" in exc.hint
+        return
+    rep = inspect_solid(sol.vertices, sol.faces)
+    assert rep.ok, rep
+    assert sol.info["wall_min_mm"] >= 0.9 * T_MM
