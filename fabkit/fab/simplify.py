@@ -128,7 +128,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
 
         deviation = hausdorff(V0, F0, V, F)
         labels = _carry_labels(V0, F0, solid.face_labels, V, F)
-        walls, _ = inward_thickness(V, F, samples=2000)
+        walls, _ = inward_thickness(V, F, samples=2000, max_mm=5.0 * thickness)
         info.update(
             {
                 "wall_min_mm": float(walls.min()),

@@ -108,7 +108,7 @@ def thicken_surface(
         )
     from fabkit.fab.walls import inward_thickness
 
-    walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES)
+    walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES, max_mm=5.0 * thickness_mm)
     labels = np.asarray(surface.face_labels, np.int32)[shell.source_face]
     mid_area = mesh_area(V, F)
     ext = extents(Vs)

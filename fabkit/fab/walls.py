@@ -12,7 +12,7 @@ def inward_thickness(
     samples: int = 2000,
     face_ids: np.ndarray | None = None,
     seed: int = 0,
-    max_mm: float = 1e3,
+    max_mm: float = 20.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Distance from sampled surface points, along the inward face normal, to where the ray leaves the solid.
 
@@ -25,7 +25,8 @@ def inward_thickness(
     face_ids : (k,) int64, optional
         Faces to sample from.
     max_mm : float
-        Ray length; a ray with no exit (open mesh) gives ``inf``.
+        Ray length, mm (long rays are slow in manifold3d); a ray that does not leave
+        the solid within it (a wall thicker than that, or an open mesh) gives ``inf``.
 
     Returns
     -------
