@@ -24,6 +24,9 @@ from fabkit.errors import CacheCorrupt
 
 MAGIC = b"FABKIT-ARTIFACT 1\n"
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
 
 @dataclass
 class Artifact:
@@ -111,6 +114,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the user's usual mode
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
