@@ -58,7 +58,9 @@ class Section(SectionModel):
         45.0, ge=0, lt=90, description="faces leaning further than this from the vertical, facing down, need support, degrees"
     )
     tip_mm: float = Field(0.4, gt=0, le=5, description="strut tip diameter where it touches the model, mm")
-    pillar_mm: float = Field(1.0, gt=0, le=10, description="strut pillar diameter, mm")
+    pillar_mm: float = Field(
+        2.0, gt=0, le=10, description="strut pillar diameter, mm; at least the wall so the pillar prints as solid as the model (1 mm pillars wobble on FDM)"
+    )
     spacing_mm: float = Field(
         4.0,
         gt=0.5,
