@@ -1,10 +1,12 @@
 """check: find self-intersections of the embedded surface and measure its clearance at print scale.
 
-A surface that crosses itself, or whose parts that are far apart on the
-surface come closer in space than the wall thickness, cannot print as
-intended: the stage fails with the recipe key that helps, unless
-``check.allow: true`` (the figures are then still reported).
-The work is :func:`fabkit.fab.check_surface.check_surface`.
+A surface that crosses itself cannot print as intended: the stage fails
+with the recipe key that helps, unless ``check.allow: true`` (the figures
+are then still reported). The clearance (how close parts far apart on the
+surface come in space) is measured up to ``clearance_search_mm``; the
+thicken stage compares it with the wall (see
+:func:`fabkit.fab.check_surface.require_clearance`), so a new wall does not
+rerun this stage. The work is :func:`fabkit.fab.check_surface.check_surface`.
 """
 
 from __future__ import annotations
