@@ -69,6 +69,11 @@ class EmbedOptions:
         ``auto``, ``grow`` or ``none``.
     ring_width, window : float, hyperbolic units
         Growth schedule: width of each added ring, width of the band relaxed after it.
+    ring_iterations : int
+        Iterations allowed per ring.
+    ring_tolerance : float
+        Rings are relaxed to this fraction of the tolerances, so that the
+        whole surface meets them without a long final polish.
     """
 
     solver: str = "default"
@@ -94,6 +99,7 @@ class EmbedOptions:
     ring_width: float = 0.1
     window: float = 0.6
     ring_iterations: int = 2000
+    ring_tolerance: float = 0.8
 
 
 def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
@@ -270,7 +276,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     state = {"fraction": 0.0}
     report = _report_fn(progress, t0, lambda: state["fraction"])
 
-    def relax(x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None) -> SolveResult:
+    def relax(x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None, tighter: float = 1.0) -> SolveResult:
         is_free = np.zeros(n, dtype=bool)
         is_free[free] = True
         on = placed[springs.i] & placed[springs.j]
@@ -288,7 +294,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
                 terms.append(t)
         emask = placed[edges[:, 0]] & placed[edges[:, 1]] & (is_free[edges[:, 0]] | is_free[edges[:, 1]])
         cap = budget["left"] if max_iterations is None else min(budget["left"], max_iterations)
-        stop = Stop(edges[emask], edge_rest[emask], options.rms, options.max, max(cap, 0), deadline)
+        stop = Stop(edges[emask], edge_rest[emask], tighter * options.rms, tighter * options.max, max(cap, 0), deadline)
         res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report)
         budget["left"] -= res.iterations
         budget["used"] += res.iterations
@@ -315,7 +321,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
             edge_rest,
             mesh.faces,
             pair_distance,
-            lambda x, placed, free: relax(x, placed, free, options.ring_iterations),
+            lambda x, placed, free: relax(x, placed, free, options.ring_iterations, options.ring_tolerance),
             movable,
             growth,
             options.floor,

@@ -21,6 +21,16 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def dot(a: np.ndarray, b: np.ndarray) -> float:
+    """Inner product of two 1-d arrays without BLAS.
+
+    numpy's ``dot`` goes to a multi-threaded BLAS, whose threads cost far
+    more than the sum itself on a busy machine; einsum's loop is serial and
+    sums in a fixed order.
+    """
+    return float(np.einsum("i,i->", a, b))
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (k, 3) arrays (faster than numpy.cross on small rows)."""
     out = np.empty_like(a)
@@ -65,7 +75,7 @@ class Springs:
         d = x[self.i] - x[self.j]
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
         e = length - self.rest
-        energy = 0.5 * float(np.dot(self.stiffness, e * e))
+        energy = 0.5 * dot(self.stiffness, e * e)
         coef = self.stiffness * e / np.maximum(length, 1e-300)
         f = coef[:, None] * d
         n = len(x)
@@ -92,7 +102,7 @@ class Gravity:
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         g = np.zeros_like(x)
         g[:, 2] = self.weight
-        return float(np.dot(self.weight, x[:, 2])), g
+        return dot(self.weight, np.ascontiguousarray(x[:, 2])), g
 
 
 @dataclass
@@ -113,7 +123,7 @@ class Floor:
         depth = np.maximum(self.z0 - x[:, 2], 0.0)
         g = np.zeros_like(x)
         g[:, 2] = -self.weight * depth
-        return 0.5 * self.weight * float(np.dot(depth, depth)), g
+        return 0.5 * self.weight * dot(depth, depth), g
 
 
 class Energy:

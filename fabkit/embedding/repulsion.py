@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from fabkit.embedding.energy import _scatter
+from fabkit.embedding.energy import _scatter, dot
 
 #: (a, b) -> intrinsic distance of vertex pairs, (k,) int64 each -> (k,) float64
 PairDistance = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -113,7 +113,7 @@ class CutoffRepulsion:
             return 0.0, np.zeros_like(x)
         p, d, r = p[close], d[close], r[close]
         gap = (self.cutoff - r) / self.cutoff
-        energy = 0.5 * self.weight * float(np.dot(gap, gap))
+        energy = 0.5 * self.weight * dot(gap, gap)
         coef = -self.weight * gap / self.cutoff / np.maximum(r, 1e-12)
         f = coef[:, None] * d
         n = len(x)

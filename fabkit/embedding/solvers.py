@@ -23,7 +23,7 @@ from typing import Callable
 
 import numpy as np
 
-from fabkit.embedding.energy import Energy
+from fabkit.embedding.energy import Energy, dot
 from fabkit.embedding.quality import relative_residual, rms_max
 
 #: report(iteration, energy, rms, max) -> None
@@ -159,13 +159,13 @@ def _two_loop(g: np.ndarray, S: list, Y: list, gamma: float) -> np.ndarray:
     q = g.copy()
     alphas = []
     for s_, y_ in zip(reversed(S), reversed(Y)):
-        rho = 1.0 / float(np.dot(y_, s_))
-        a = rho * float(np.dot(s_, q))
+        rho = 1.0 / dot(y_, s_)
+        a = rho * dot(s_, q)
         alphas.append((a, rho))
         q -= a * y_
     q *= gamma
     for (s_, y_), (a, rho) in zip(zip(S, Y), reversed(alphas)):
-        b = rho * float(np.dot(y_, q))
+        b = rho * dot(y_, q)
         q += (a - b) * s_
     return q
 
@@ -229,10 +229,10 @@ def lbfgs(
     fails = 0
     while it < stop.max_iterations:
         d = -_two_loop(g, S, Y, gamma)
-        slope = float(np.dot(g, d))
+        slope = dot(g, d)
         if not slope < 0:
             S.clear(), Y.clear()
-            d, slope = -gamma * g, -gamma * float(np.dot(g, g))
+            d, slope = -gamma * g, -gamma * dot(g, g)
         biggest = float(np.max(np.abs(d)))
         t = min(1.0, cap / biggest) if biggest > 0 else 1.0
         accepted = False
@@ -253,12 +253,12 @@ def lbfgs(
             reason = "stalled"
             break
         s_, y_ = v_new - v, g_new - g
-        sy = float(np.dot(s_, y_))
-        if sy > 1e-12 * float(np.linalg.norm(s_) * np.linalg.norm(y_)):
+        sy = dot(s_, y_)
+        if sy > 1e-12 * np.sqrt(dot(s_, s_) * dot(y_, y_)):
             S.append(s_), Y.append(y_)
             if len(S) > memory:
                 S.pop(0), Y.pop(0)
-            gamma = sy / float(np.dot(y_, y_))
+            gamma = sy / dot(y_, y_)
         v, f, g = v_new, f_new, g_new
         it += 1
         ok, rms, mx = stop.converged(x)
