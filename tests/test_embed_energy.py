@@ -104,3 +104,19 @@ def test_cutoff_repulsion_is_zero_beyond_cutoff_and_skips_near_pairs(mesh):
     pairs = rep.pairs(y)
     assert len(pairs) > 0
     assert np.all(pd(pairs[:, 0], pairs[:, 1]) >= 0.3)
+
+
+def test_lbfgs_stops_on_a_plateau_instead_of_running_to_the_limit():
+    """Six points at unit distance from each other do not fit in R^3: the residual levels off."""
+    import itertools
+
+    from fabkit.embedding.solvers import Stop, lbfgs
+
+    pairs = np.array(list(itertools.combinations(range(6), 2)))
+    rest = np.ones(len(pairs))
+    energy = Energy([Springs(pairs[:, 0], pairs[:, 1], rest, np.ones(len(rest)))])
+    x0 = np.random.default_rng(0).normal(size=(6, 3))
+    res = lbfgs(energy, x0, np.arange(6), Stop(pairs, rest, 1e-3, 2e-2, 100_000, plateau=200))
+    assert res.stop_reason == "stalled"
+    assert res.iterations < 1000
+    assert res.rms > 0.1  # the lengths really cannot be met

@@ -46,6 +46,11 @@ class Stop:
         ``time.monotonic()`` value after which the solve stops.
     check_every : int
         Iterations between residual checks of the fixed-step solvers.
+    plateau : int
+        L-BFGS stops as ``stalled`` when the residual rms has not fallen by
+        1 % within this many iterations: a coarse mesh whose bending or
+        repulsion keeps it above tolerance then ends instead of running
+        to the time limit.
     """
 
     edges: np.ndarray
@@ -55,6 +60,7 @@ class Stop:
     max_iterations: int
     deadline: float = float("inf")
     check_every: int = 10
+    plateau: int = 1000
 
     def residual(self, x: np.ndarray) -> tuple[float, float]:
         return rms_max(relative_residual(x, self.edges, self.rest))
@@ -227,6 +233,7 @@ def lbfgs(
     reason = "max_iterations"
     it = 0
     fails = 0
+    best, best_it = rms, 0
     while it < stop.max_iterations:
         d = -_two_loop(g, S, Y, gamma)
         slope = dot(g, d)
@@ -268,6 +275,11 @@ def lbfgs(
             break
         if time.monotonic() > stop.deadline:
             reason = "time_limit"
+            break
+        if rms < 0.99 * best:
+            best, best_it = rms, it
+        elif it - best_it >= stop.plateau:
+            reason = "stalled"
             break
     x[free] = v.reshape(-1, 3)
     ok, rms, mx = stop.converged(x)

@@ -24,7 +24,7 @@ from pydantic import Field
 
 from fabkit.stages._section import SectionModel
 
-VERSION = 2
+VERSION = 3
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
