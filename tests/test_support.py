@@ -462,3 +462,35 @@ def test_flat_lays_a_ruffled_disk_down():
     ext = s.info["extents_mm"]
     # the disk (60 mm across, waving 16 mm) lies flat on its 2 mm plate: low, not standing on edge
     assert ext[2] < 22 and min(ext[0], ext[1]) > 55
+
+
+def test_bed_feet_are_kept_apart_so_their_union_has_no_slivers():
+    """Feet that would touch in the bed's plane shrink; pillars that would touch lose the higher strut."""
+    from manifold3d import Manifold, OpType
+
+    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.fab.struts import StrutOptions, strut_solid
+    from fabkit.fab.support import FOOT_GAP_MM, Strut, space_bed_feet
+
+    so = StrutOptions(pillar_mm=2.0)
+    struts = [
+        Strut(np.array([0.0, 0.0, 10.0]), 0.0, "bed"),
+        Strut(np.array([3.0, 0.0, 12.0]), 0.0, "bed"),  # feet of radius 2 would overlap by 1 mm
+        Strut(np.array([3.5, 1.0, 15.0]), 0.0, "bed"),  # its pillar would touch the one above: dropped
+        Strut(np.array([20.0, 0.0, 8.0]), 0.0, "bed"),  # alone: full foot
+        Strut(np.array([0.5, 0.5, 20.0]), 10.0, "model"),  # not on the bed: untouched
+    ]
+    kept, dropped = space_bed_feet(struts, so)
+    assert dropped == 1
+    tops = [tuple(s.top) for s in kept]
+    assert (3.5, 1.0, 15.0) not in tops and len(kept) == 4
+    feet = {tuple(s.top): s.foot_mm for s in kept if s.bottom == "bed"}
+    assert feet[(20.0, 0.0, 8.0)] == so.pillar_mm
+    assert feet[(0.0, 0.0, 10.0)] + feet[(3.0, 0.0, 12.0)] <= 3.0 - 2 * FOOT_GAP_MM + 1e-9
+    bed = [s for s in kept if s.bottom == "bed"]
+    united = Manifold.batch_boolean([strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm) for s in bed], OpType.Add)
+    mesh = united.to_mesh64()
+    V = np.asarray(mesh.vert_properties)[:, :3]
+    F = np.asarray(mesh.tri_verts, np.int64)
+    assert len(intersecting_pairs(V, F)) == 0
+    assert len(united.decompose()) == 3  # three separate struts: the feet do not meet

@@ -216,7 +216,12 @@ def support_points(
 
 
 def strut_profile(
-    z_top: float, bottom_z: float, bottom: str, options: StrutOptions, overlap_mm: float = 0.4
+    z_top: float,
+    bottom_z: float,
+    bottom: str,
+    options: StrutOptions,
+    overlap_mm: float = 0.4,
+    foot_mm: float | None = None,
 ) -> np.ndarray:
     """The (r, z) outline of one strut, from the axis at the bottom round to the axis at the tip.
 
@@ -229,6 +234,9 @@ def strut_profile(
     bottom : {"bed", "base", "model"}
     overlap_mm : float
         How far the pillar runs into the base.
+    foot_mm : float or None
+        Radius of the foot on the bed (default: the pillar's diameter);
+        never less than the pillar's radius.
 
     Returns
     -------
@@ -243,7 +251,7 @@ def strut_profile(
     z_head = z_top - head
     if bottom == "bed":
         foot_h = min(options.pillar_mm, max(z_head, 0.0))
-        r_foot = options.pillar_mm if foot_h > 0 else r_pil
+        r_foot = max(r_pil, options.pillar_mm if foot_mm is None else float(foot_mm)) if foot_h > 0 else r_pil
         lower = [(0.0, 0.0), (r_foot, 0.0)] + ([(r_pil, foot_h)] if foot_h < z_head - 1e-6 else [])
     elif bottom == "base":
         lower = [(0.0, bottom_z - overlap_mm), (r_pil, bottom_z - overlap_mm)]
@@ -265,6 +273,7 @@ def strut_solid(
     options: StrutOptions,
     overlap_mm: float = 0.4,
     phase_deg: float = 0.0,
+    foot_mm: float | None = None,
 ):
     """One strut as a ``manifold3d.Manifold``: :func:`strut_profile` revolved, moved under ``top``.
 
@@ -274,10 +283,12 @@ def strut_solid(
         The supported point on the model's underside.
     phase_deg : float, degrees
         Turn of the polygonal strut about its axis.
+    foot_mm : float or None
+        Radius of the foot on the bed (see :func:`strut_profile`).
     """
     from manifold3d import CrossSection, Manifold
 
-    prof = strut_profile(float(top[2]), bottom_z, bottom, options, overlap_mm)
+    prof = strut_profile(float(top[2]), bottom_z, bottom, options, overlap_mm, foot_mm)
     solid = Manifold.revolve(CrossSection([prof]), options.circular_segments)
     if phase_deg:
         solid = solid.rotate((0.0, 0.0, float(phase_deg)))

@@ -92,6 +92,52 @@ class Strut:
     top: np.ndarray
     bottom_z: float
     bottom: str  # "bed", "base" or "model"
+    foot_mm: float | None = None  # radius of a bed foot; None: the default
+
+
+#: Air left between the feet (and pillars) of neighbouring struts on the bed, mm.
+FOOT_GAP_MM = 0.2
+
+
+def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], int]:
+    """Keep the feet of struts standing on the bed apart.
+
+    Two feet that touch meet in the bed's plane, where their union leaves
+    slivers that fold (zero-area and crossing faces in the STL). Each foot
+    shrinks to leave :data:`FOOT_GAP_MM` to its nearest neighbour, down to the
+    pillar's radius; of two pillars closer than that, the one holding the
+    higher point goes (its neighbour holds the overhang within the strut
+    spacing). Returns the struts kept and the number dropped.
+    """
+    from scipy.spatial import cKDTree
+
+    bed = np.array([k for k, s in enumerate(struts) if s.bottom == "bed"], dtype=np.int64)
+    if len(bed) < 2:
+        return struts, 0
+    xy = np.array([struts[k].top[:2] for k in bed])
+    z = np.array([struts[k].top[2] for k in bed])
+    r_pil = 0.5 * so.pillar_mm
+    tree = cKDTree(xy)
+    keep = np.ones(len(bed), dtype=bool)
+    done = np.zeros(len(bed), dtype=bool)
+    for a in np.argsort(z, kind="stable"):  # the lowest points first: they matter most
+        done[a] = True
+        if keep[a]:
+            near = np.asarray(tree.query_ball_point(xy[a], 2 * r_pil + FOOT_GAP_MM), dtype=np.int64)
+            keep[near[~done[near]]] = False
+    foot = np.full(len(bed), so.pillar_mm)
+    if keep.sum() >= 2:
+        dist, _ = cKDTree(xy[keep]).query(xy[keep], k=2)
+        foot[keep] = np.clip(0.5 * dist[:, 1] - FOOT_GAP_MM, r_pil, so.pillar_mm)
+    where = {int(k): i for i, k in enumerate(bed)}
+    out = []
+    for k, s in enumerate(struts):
+        i = where.get(k)
+        if i is None:
+            out.append(s)
+        elif keep[i]:
+            out.append(Strut(s.top, s.bottom_z, s.bottom, float(foot[i])))
+    return out, int((~keep).sum())
 
 
 def _rotation(orient, vertices, faces, overhang_deg, base: str) -> np.ndarray:
@@ -150,7 +196,8 @@ def plan_struts(
                 strut = _clear_of_base(model, plan, p, so, ring, inside)
         if strut is not None:
             struts.append(strut)
-    return struts, sp.dropped
+    struts, crowded = space_bed_feet(struts, so)
+    return struts, sp.dropped + crowded
 
 
 def _land(model, plan: BasePlan, p: np.ndarray, so: StrutOptions) -> Strut | None:
@@ -208,7 +255,7 @@ def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap
 
     parts = [model] + ([base_part] if base_part is not None else [])
     parts += [
-        strut_solid(s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm, phase_deg=phase_deg)
+        strut_solid(s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm, phase_deg=phase_deg, foot_mm=s.foot_mm)
         for s in struts
     ]
     united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
