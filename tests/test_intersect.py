@@ -165,3 +165,84 @@ def test_nearly_coplanar_disjoint_faces_far_from_origin():
     assert len(intersecting_pairs(V, F[:2])) == 0
     # The far vertex only widens the frame (its face has zero area and takes no part).
     assert len(intersecting_pairs(V, F)) == 0
+
+
+def _brute_box_pairs(lo, hi):
+    ov = np.all(lo[:, None] <= hi[None], axis=2) & np.all(lo[None] <= hi[:, None], axis=2)
+    i, j = np.nonzero(np.triu(ov, 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_box_pairs_match_brute_force(seed):
+    from fabkit.fab.intersect import box_pairs
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 300))
+    lo = rng.uniform(0, 1, (n, 3))
+    if seed % 2:
+        lo = np.round(lo * 4) / 4  # many equal corners: touching boxes count
+    ext = rng.exponential(0.03, (n, 3))
+    ext[rng.uniform(size=n) < 0.1] *= 30  # some boxes far larger than the rest
+    if seed % 3 == 0:
+        ext[:, 2] = 0.0  # flat boxes, as of faces in one plane
+    hi = lo + ext
+    got = box_pairs(lo, hi)
+    assert len(got) == len({tuple(p) for p in got.tolist()})  # each pair once
+    assert np.all(got[:, 0] < got[:, 1])
+    assert {tuple(p) for p in got.tolist()} == _brute_box_pairs(lo, hi)
+
+
+def test_box_pairs_small_and_nan():
+    from fabkit.fab.intersect import box_pairs
+
+    assert box_pairs(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0, 2)
+    assert box_pairs(np.zeros((1, 3)), np.ones((1, 3))).shape == (0, 2)
+    lo = np.array([[0, 0, 0], [0.5, 0.5, 0.5], [np.nan, 0, 0], [0.9, 0.9, 0.9]], float)
+    hi = lo + 0.5
+    np.testing.assert_array_equal(box_pairs(lo, hi), [[0, 1], [1, 3]])  # a NaN box meets nothing, breaks nothing
+
+
+def _sliver_plate(k=200, radius=40.0, height=2.0):
+    """A closed disk plate whose top and bottom are zig-zag strips of long thin triangles."""
+    a = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    ring = np.c_[radius * np.cos(a), radius * np.sin(a)]
+    V = np.r_[np.c_[ring, np.zeros(k)], np.c_[ring, np.full(k, height)]]
+    zz, lo, hi = [0], 1, k - 1
+    while lo <= hi:
+        zz.append(lo)
+        lo += 1
+        if lo <= hi:
+            zz.append(hi)
+            hi -= 1
+    F = []
+    for i in range(len(zz) - 2):
+        t = (zz[i], zz[i + 1], zz[i + 2]) if i % 2 == 0 else (zz[i + 1], zz[i], zz[i + 2])
+        F += [t[::-1], tuple(x + k for x in t)]
+    for i in range(k):
+        j = (i + 1) % k
+        F += [(i, j, j + k), (i, j + k, i + k)]
+    return V, np.array(F, np.int64)
+
+
+def test_long_thin_faces_beside_a_fine_sheet():
+    # A plate of long slivers under a fine sheet, and a spike through both:
+    # the broad phase must give exactly the overlapping boxes (it used to
+    # pair every sliver with every face within its bounding sphere), and the
+    # crossings found must be the spike's, as the brute-force test says.
+    Vp, Fp = _sliver_plate()
+    Vs, Fs = _grid(60, lambda x, y: 3.0 + 0.5 * np.sin(6 * x) * np.cos(5 * y))
+    Vs = Vs * [60, 60, 1] - [30, 30, 0]
+    spike = np.array([(0.3, 0.2, -1.0), (0.9, 0.4, 4.5), (0.1, 1.1, 4.5)])
+    V = np.r_[Vp, Vs, spike]
+    F = np.r_[Fp, Fs + len(Vp), [[len(Vp) + len(Vs), len(Vp) + len(Vs) + 1, len(Vp) + len(Vs) + 2]]]
+    T = V[F]
+    from fabkit.fab.intersect import candidate_pairs
+
+    got = {tuple(p) for p in candidate_pairs(V, F).tolist()}
+    assert got == _brute_box_pairs(T.min(axis=1), T.max(axis=1))
+    s = len(F) - 1
+    expected = {(i, s) for i in range(s) if _reference(T[i], T[s])}
+    pairs = {tuple(p) for p in intersecting_pairs(V, F).tolist()}
+    assert pairs == expected
+    assert any(i < len(Fp) for i, _ in expected) and any(i >= len(Fp) for i, _ in expected)

@@ -1,8 +1,10 @@
 """Self-intersections of a triangle mesh: which pairs of faces cross.
 
-Broad phase: a k-d tree (``scipy.spatial.cKDTree``) on face centroids finds
-the pairs whose bounding spheres meet; their axis-aligned boxes are then
-compared. Narrow phase: an exact triangle-triangle test in the manner of
+Broad phase: every pair of faces whose axis-aligned bounding boxes overlap,
+from a bounding-volume hierarchy over the faces in Morton order walked
+against itself level by level (:func:`box_pairs`); its work is about
+n log n plus the pairs found, so long thin faces (a plate's, a strut's)
+cost only the boxes along them. Narrow phase: an exact triangle-triangle test in the manner of
 Moller (1997), vectorised over all candidate pairs: each triangle is cut by
 the other's plane, the two cuts are intervals on the planes' common line, and
 the triangles meet iff the intervals overlap. Coplanar pairs are tested in 2D
@@ -20,7 +22,8 @@ they count as intersecting only where they meet *beyond* what they share:
 Faces of zero area take no part (they have no plane); the validate stage
 reports them as degenerate.
 
-Typical cost on 2 cores: about 1 s per 100 000 faces of a smooth surface.
+Typical cost on 2 cores: about 1.5 s per 100 000 faces of a smooth surface,
+two thirds of it the narrow phase (``python benchmarks/fab.py`` measures it).
 """
 
 from __future__ import annotations
@@ -37,8 +40,116 @@ _REL_EPS = 1e-12
 _REL_OVERLAP = 1e-9
 
 
+#: Node pairs expanded per vectorised step of the tree walk (bounds peak memory to a few hundred MB).
+_WALK_BATCH = 1_000_000
+
+#: Boxes per leaf of the tree walked by :func:`box_pairs` (tested all against all).
+_BUCKET = 4
+
+
+def _spread_bits(x: np.ndarray) -> np.ndarray:
+    """(n,) uint64 < 2**21 -> the same bits two zeros apart (for 63-bit Morton codes)."""
+    x = x.astype(np.uint64) & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F), (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
+def box_pairs(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Every pair of closed axis-aligned boxes that overlap (touching counts).
+
+    A bounding-volume hierarchy walked against itself, level by level, all
+    node pairs of a level at once: the boxes are sorted along a Morton curve
+    of their centres, the tree is the complete binary tree over that order
+    (a node's box bounds its leaves' boxes), and a pair of nodes is split
+    into its children's pairs only while the two boxes overlap. The work is
+    about n log n plus the number of overlapping pairs, whatever the boxes'
+    sizes and shapes: a long thin box meets only the boxes along it.
+
+    Parameters
+    ----------
+    lo, hi : (n, 3) float64
+        Corners of the boxes (any length unit). A box with a NaN corner
+        meets nothing.
+
+    Returns
+    -------
+    (p, 2) int64
+        Box indices ``i < j``, each overlapping pair once, in no particular order.
+    """
+    lo = np.asarray(lo, np.float64).reshape(-1, 3)
+    hi = np.asarray(hi, np.float64).reshape(-1, 3)
+    n = len(lo)
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    centre = 0.5 * (lo + hi)
+    finite = np.all(np.isfinite(centre), axis=1)
+    c = np.where(finite[:, None], centre, 0.0)
+    c0 = c[finite].min(axis=0) if finite.any() else np.zeros(3)
+    span = float((c[finite].max(axis=0) - c0).max()) if finite.any() else 0.0
+    q = np.clip((c - c0) * ((2**21 - 1) / span if span > 0 else 0.0), 0, 2**21 - 1).astype(np.uint64)
+    code = _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1)) | (_spread_bits(q[:, 2]) << np.uint64(2))
+    order = np.argsort(code, kind="stable")
+
+    # The complete tree over buckets of _BUCKET consecutive boxes (padding
+    # boxes are empty: +inf, -inf, and so are NaN boxes: they meet nothing).
+    nb = -(-n // _BUCKET)
+    depth = max(0, int(np.ceil(np.log2(nb))))
+    slots = _BUCKET << depth
+    lo_s = np.full((slots, 3), np.inf)
+    hi_s = np.full((slots, 3), -np.inf)
+    ok = finite[order]
+    lo_s[:n][ok], hi_s[:n][ok] = lo[order][ok], hi[order][ok]
+    lo_s = lo_s.reshape(-1, _BUCKET, 3)
+    hi_s = hi_s.reshape(-1, _BUCKET, 3)
+    levels = [(np.ascontiguousarray(lo_s.min(axis=1).T), np.ascontiguousarray(hi_s.max(axis=1).T))]
+    for _ in range(depth):
+        lo_c, hi_c = levels[-1]
+        levels.append((np.minimum(lo_c[:, 0::2], lo_c[:, 1::2]), np.maximum(hi_c[:, 0::2], hi_c[:, 1::2])))
+    levels.reverse()  # levels[d]: (3, 2**d) boxes of the nodes at depth d
+
+    # Walk: node pairs (a <= b) of one depth whose boxes overlap.
+    A = np.zeros(1, np.int64)
+    B = np.zeros(1, np.int64)
+    for d in range(depth):
+        lo_d, hi_d = levels[d + 1]
+        next_a, next_b = [], []
+        for s in range(0, len(A), _WALK_BATCH):
+            a, b = A[s : s + _WALK_BATCH], B[s : s + _WALK_BATCH]
+            same = a == b
+            sa, da, db = a[same], a[~same], b[~same]
+            # A node with itself: (left, left), (left, right), (right, right);
+            # two nodes a < b: the four pairs of their children (still first < second).
+            ca = np.concatenate([2 * sa, 2 * sa, 2 * sa + 1, 2 * da, 2 * da, 2 * da + 1, 2 * da + 1])
+            cb = np.concatenate([2 * sa, 2 * sa + 1, 2 * sa + 1, 2 * db, 2 * db + 1, 2 * db, 2 * db + 1])
+            for k in range(3):
+                keep = (lo_d[k, ca] <= hi_d[k, cb]) & (lo_d[k, cb] <= hi_d[k, ca])
+                ca, cb = ca[keep], cb[keep]
+            next_a.append(ca)
+            next_b.append(cb)
+        A, B = np.concatenate(next_a), np.concatenate(next_b)
+        if len(A) == 0:
+            return np.zeros((0, 2), dtype=np.int64)
+
+    # Leaves: the boxes of two overlapping buckets, all against all.
+    upper = np.triu(np.ones((_BUCKET, _BUCKET), bool), 1)
+    out = []
+    for s in range(0, len(A), _WALK_BATCH // _BUCKET):
+        a, b = A[s : s + _WALK_BATCH // _BUCKET], B[s : s + _WALK_BATCH // _BUCKET]
+        la, ha, lb, hb = lo_s[a], hi_s[a], lo_s[b], hi_s[b]  # (p, bucket, 3)
+        m = np.where((a == b)[:, None, None], upper, True)
+        for k in range(3):
+            m &= (la[:, :, None, k] <= hb[:, None, :, k]) & (lb[:, None, :, k] <= ha[:, :, None, k])
+        p, i, j = np.nonzero(m)
+        out.append(np.stack([order[a[p] * _BUCKET + i], order[b[p] * _BUCKET + j]], axis=1))
+    return np.sort(np.concatenate(out), axis=1)
+
+
 def candidate_pairs(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Pairs of faces whose axis-aligned bounding boxes overlap.
+    """Pairs of faces whose axis-aligned bounding boxes overlap (touching counts).
+
+    See :func:`box_pairs`: about n log n plus the pairs found, however long
+    and thin some faces are.
 
     Parameters
     ----------
@@ -50,45 +161,12 @@ def candidate_pairs(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     (p, 2) int64
         ``a < b``; neighbours (faces sharing vertices) included.
     """
-    from scipy.spatial import cKDTree
-
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(F) < 2:
         return np.zeros((0, 2), dtype=np.int64)
     T = V[F]
-    centre = T.mean(axis=1)
-    radius = np.linalg.norm(T - centre[:, None, :], axis=2).max(axis=1)
-    lo, hi = T.min(axis=1), T.max(axis=1)
-
-    # Faces grouped by size (radius within a factor 2), so that each k-d tree
-    # query uses a radius fitted to the faces it pairs: a few long slivers
-    # do not blow up the search for all.
-    rpos = radius[radius > 0]
-    r0 = float(rpos.min()) if len(rpos) else 1.0
-    level = np.floor(np.log2(np.maximum(radius, r0) / r0)).astype(np.int64)
-    groups = [np.flatnonzero(level == L) for L in np.unique(level)]
-    trees = [cKDTree(centre[g]) for g in groups]
-    rmax = [float(radius[g].max()) for g in groups]
-    parts = []
-    for gi, (g, tree) in enumerate(zip(groups, trees)):
-        if len(g) > 1:
-            pr = tree.query_pairs(2.0 * rmax[gi], output_type="ndarray")
-            parts.append(g[pr])
-        for gj in range(gi + 1, len(groups)):
-            sd = tree.sparse_distance_matrix(trees[gj], rmax[gi] + rmax[gj], output_type="ndarray")
-            if len(sd):
-                parts.append(np.stack([g[sd["i"]], groups[gj][sd["j"]]], axis=1))
-    if not parts:
-        return np.zeros((0, 2), dtype=np.int64)
-    P = np.sort(np.concatenate(parts).astype(np.int64), axis=1)
-    a, b = P[:, 0], P[:, 1]
-    # Bounding spheres, then boxes.
-    keep = np.linalg.norm(centre[a] - centre[b], axis=1) <= radius[a] + radius[b]
-    P = P[keep]
-    a, b = P[:, 0], P[:, 1]
-    keep = np.all(lo[a] <= hi[b], axis=1) & np.all(lo[b] <= hi[a], axis=1)
-    return P[keep]
+    return box_pairs(T.min(axis=1), T.max(axis=1))
 
 
 def _orient2(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
