@@ -494,3 +494,23 @@ def test_bed_feet_are_kept_apart_so_their_union_has_no_slivers():
     F = np.asarray(mesh.tri_verts, np.int64)
     assert len(intersecting_pairs(V, F)) == 0
     assert len(united.decompose()) == 3  # three separate struts: the feet do not meet
+
+
+def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
+    """A trough's lowest point must be held where it is: the strut leans onto the foot rather than moving off the tip."""
+    import manifold3d as m
+
+    from fabkit.fab.support_mesh import to_manifold
+    from fabkit.report.check_layers import find_islands
+
+    slab = m.Manifold.cube((40, 40, 2), True).translate((0, 0, 16))
+    drip = m.Manifold.cylinder(3.0, 0.5, 2.0, 24).translate((12.8, 0.0, 12.5))  # blunt, just past the foot (radius 12)
+    model = _solid(slab + drip + m.Manifold.cylinder(4, 4, 4, 24).translate((0, 0, 14)))
+    bo = BaseOptions(foot_diameter_mm=24.0, column_height_mm=10.0)
+    so = StrutOptions(pillar_mm=2.0)
+    s = stand(model, StandOptions(base="pedestal", supports="auto", orient="none", base_options=bo, strut_options=so))
+    check_body(s, self_intersections=True)
+    V = s.vertices
+    islands, _, _ = find_islands(to_manifold(V, s.faces), 0.2, float(V[:, 2].min()), float(V[:, 2].max()))
+    assert islands == []
+    assert s.info["supports_landing"]["base"] >= 1

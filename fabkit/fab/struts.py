@@ -274,6 +274,7 @@ def strut_solid(
     overlap_mm: float = 0.4,
     phase_deg: float = 0.0,
     foot_mm: float | None = None,
+    bottom_xy: np.ndarray | None = None,
 ):
     """One strut as a ``manifold3d.Manifold``: :func:`strut_profile` revolved, moved under ``top``.
 
@@ -285,6 +286,9 @@ def strut_solid(
         Turn of the polygonal strut about its axis.
     foot_mm : float or None
         Radius of the foot on the bed (see :func:`strut_profile`).
+    bottom_xy : (2,) float64 or None, mm
+        Where the strut's axis meets ``bottom_z``, when not under ``top``: the
+        strut leans (sheared, so every layer is the same round section shifted).
     """
     from manifold3d import CrossSection, Manifold
 
@@ -292,4 +296,9 @@ def strut_solid(
     solid = Manifold.revolve(CrossSection([prof]), options.circular_segments)
     if phase_deg:
         solid = solid.rotate((0.0, 0.0, float(phase_deg)))
+    if bottom_xy is not None:
+        height = float(top[2]) - float(bottom_z)
+        a, b = (np.asarray(bottom_xy, np.float64) - np.asarray(top[:2], np.float64)) / height
+        z0 = float(top[2])
+        solid = solid.transform([[1.0, 0.0, -a, a * z0], [0.0, 1.0, -b, b * z0], [0.0, 0.0, 1.0, 0.0]])
     return solid.translate((float(top[0]), float(top[1]), 0.0))

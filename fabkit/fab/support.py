@@ -23,7 +23,7 @@ triangle's source face id); base faces get the label ``base`` and strut faces
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -93,6 +93,8 @@ class Strut:
     bottom_z: float
     bottom: str  # "bed", "base" or "model"
     foot_mm: float | None = None  # radius of a bed foot; None: the default
+    bottom_xy: np.ndarray | None = None  # a leaning strut's foot on the base; None: under top
+    minimum: bool = False  # holds a trough's lowest point (which must be held where it is)
 
 
 #: Air left between the feet (and pillars) of neighbouring struts on the bed, mm.
@@ -120,7 +122,8 @@ def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], 
     tree = cKDTree(xy)
     keep = np.ones(len(bed), dtype=bool)
     done = np.zeros(len(bed), dtype=bool)
-    for a in np.argsort(z, kind="stable"):  # the lowest points first: they matter most
+    minimum = np.array([struts[k].minimum for k in bed])
+    for a in np.lexsort((z, ~minimum)):  # troughs' lowest points first, then the lowest points
         done[a] = True
         if keep[a]:
             near = np.asarray(tree.query_ball_point(xy[a], 2 * r_pil + FOOT_GAP_MM), dtype=np.int64)
@@ -136,7 +139,7 @@ def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], 
         if i is None:
             out.append(s)
         elif keep[i]:
-            out.append(Strut(s.top, s.bottom_z, s.bottom, float(foot[i])))
+            out.append(Strut(s.top, s.bottom_z, s.bottom, float(foot[i]), s.bottom_xy, s.minimum))
     return out, int((~keep).sum())
 
 
@@ -192,10 +195,13 @@ def plan_struts(
             inside = plan.contains(ring)
             if inside.any():
                 # A foot beside the base would meet the base's bottom in one
-                # plane (slivers): move the strut clear of it, under the model.
-                strut = _clear_of_base(model, plan, p, so, ring, inside)
+                # plane (slivers): lean the strut onto the base (its tip
+                # stays put: a trough's lowest point must be held where it
+                # is, or its first layer prints in mid-air), else move it
+                # clear of the base, under the model.
+                strut = _lean_onto_base(model, plan, p, so, ring, inside) or _clear_of_base(model, plan, p, so, ring, inside)
         if strut is not None:
-            struts.append(strut)
+            struts.append(replace(strut, minimum=bool(sp.kinds[i] == 1)))
     struts, crowded = space_bed_feet(struts, so)
     return struts, sp.dropped + crowded
 
@@ -222,6 +228,35 @@ def _land(model, plan: BasePlan, p: np.ndarray, so: StrutOptions) -> Strut | Non
     if z_base > -np.inf:
         return Strut(p, float(z_base), "base")
     return Strut(p, 0.0, "bed")
+
+
+#: Steepest lean of a strut onto the base, as horizontal run over height.
+MAX_LEAN = 0.4
+
+
+def _lean_onto_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, steps: int = 12) -> Strut | None:
+    """A strut from ``p`` leaning towards the base until its whole foot stands on the base's top."""
+    toward = (ring[inside, :2] - p[:2]).mean(axis=0)
+    norm = np.linalg.norm(toward)
+    if norm == 0 or plan.part is None:
+        return None
+    toward /= norm
+    r = 0.5 * so.pillar_mm + 0.2
+    ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    for k in range(1, steps + 1):
+        xy = p[:2] + k * 0.25 * so.pillar_mm * toward
+        hits = plan.part.ray_cast((xy[0], xy[1], p[2]), (xy[0], xy[1], -1.0))
+        if not hits:
+            continue
+        z_top = max(h.position[2] for h in hits)
+        ring_pts = np.column_stack([xy[0] + r * np.cos(ang), xy[1] + r * np.sin(ang), np.full(12, z_top - 0.05)])
+        if not plan.contains(ring_pts).all():
+            continue
+        height = p[2] - z_top
+        if height <= so.head_mm or np.linalg.norm(xy - p[:2]) > MAX_LEAN * height:
+            return None
+        return Strut(p, float(z_top), "base", bottom_xy=xy.copy())
+    return None
 
 
 def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, steps: int = 6) -> Strut | None:
@@ -255,7 +290,10 @@ def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap
 
     parts = [model] + ([base_part] if base_part is not None else [])
     parts += [
-        strut_solid(s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm, phase_deg=phase_deg, foot_mm=s.foot_mm)
+        strut_solid(
+            s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm,
+            phase_deg=phase_deg, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy,
+        )
         for s in struts
     ]
     united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
