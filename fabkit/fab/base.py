@@ -47,7 +47,7 @@ class BaseOptions:
     column_diameter_mm: float = 6.0
     foot_diameter_mm: float = 30.0
     column_height_mm: float = 10.0
-    rim_probe_mm: float = 1.0
+    rim_probe_mm: float = 2.0
     overlap_mm: float = 0.4
     circular_segments: int = 48
 
