@@ -1,0 +1,139 @@
+"""Build the gallery and record it in prints/README.md.
+
+    python benchmarks/gallery.py                  # build every recipe, slice, write the table
+    python benchmarks/gallery.py disk-r1 strip    # only these recipes
+    python benchmarks/gallery.py --table-only     # rewrite the table from the last builds
+
+For each recipe: build it (the cache makes a rebuild cheap), slice the print
+with PrusaSlicer (``--set validate.slicer=prusaslicer``, which reruns only the
+validate stage), copy a small render of the print to docs/gallery/NAME.png
+and write one row of the table between the gallery markers in
+prints/README.md: faces, build time from an empty cache (the sum of the
+stages' own seconds, as the cache recorded them), print size, PrusaSlicer's
+print-time estimate and the verdict.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import machine  # noqa: E402
+
+BEGIN, END = "<!-- gallery:begin -->", "<!-- gallery:end -->"
+THUMB_PX = 360
+
+
+def stage_seconds(recipe_path: Path, cache_dir: Path) -> dict[str, float]:
+    """Each stage's own run time, as recorded in the cache when it ran."""
+    from fabkit.recipe import load_recipe
+    from fabkit.runner import Cache, plan
+
+    cache = Cache(cache_dir)
+    out = {}
+    for p in plan(load_recipe(recipe_path), cache):
+        meta = cache.meta(p.name, p.key) if p.key else None
+        if meta is not None:
+            out[p.name] = float(meta.get("seconds", 0.0))
+    return out
+
+
+def thumbnail(png: Path, dest: Path) -> None:
+    """A small copy of a render, so the committed gallery stays light."""
+    from PIL import Image  # pyvista's own dependency
+
+    img = Image.open(png).convert("RGB")
+    img.thumbnail((THUMB_PX, THUMB_PX))
+    buf = io.BytesIO()
+    img.save(buf, format="PNG", optimize=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    dest.write_bytes(buf.getvalue())
+
+
+def hours(seconds) -> str:
+    if seconds is None:
+        return "n/a"
+    m = int(round(float(seconds) / 60))
+    return f"{m // 60} h {m % 60:02d} min" if m >= 60 else f"{m} min"
+
+
+def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
+    report = json.loads((prints / name / "report.json").read_text())
+    checks = {c["name"]: c for c in report["checks"]}
+    slicer = checks.get("slicer", {})
+    ext = report["print"]["extents_mm"]
+    warn = [c["name"] for c in report["checks"] if c["status"] == "warn"]
+    fail = [c["name"] for c in report["checks"] if c["status"] == "fail"]
+    verdict = "fail: " + ", ".join(fail) if fail else ("pass" + (f" (warn: {', '.join(warn)})" if warn else ""))
+    total = sum(seconds.values())
+    embed = seconds.get("embed", 0.0)
+    return (
+        f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
+        f"| {total:.0f} s ({embed:.0f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
+        f"| {hours(slicer.get('value'))} | {verdict} |"
+    )
+
+
+def write_table(rows: list[str], readme: Path, header: str) -> None:
+    text = readme.read_text()
+    table = "\n".join(
+        [
+            BEGIN,
+            "",
+            header,
+            "",
+            "| print | recipe | surface faces | print faces | build (empty cache) | size | PrusaSlicer time | checks |",
+            "|---|---|---|---|---|---|---|---|",
+            *rows,
+            "",
+            END,
+        ]
+    )
+    if BEGIN in text and END in text:
+        text = text[: text.index(BEGIN)] + table + text[text.index(END) + len(END) :]
+    else:
+        text = text.rstrip("\n") + "\n\n## The gallery\n\n" + table + "\n"
+    readme.write_text(text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("names", nargs="*", help="recipe names (default: every recipe in recipes/)")
+    ap.add_argument("--table-only", action="store_true", help="do not build; tabulate the last builds")
+    args = ap.parse_args(argv)
+
+    from fabkit.runner import build
+
+    recipes = sorted((ROOT / "recipes").glob("*.yaml"))
+    if args.names:
+        recipes = [r for r in recipes if r.stem in args.names]
+    cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
+    rows = []
+    for r in recipes:
+        if not args.table_only:
+            print(f"== {r.stem}", flush=True)
+            result = build(r, cache_dir=cache, prints_dir=prints)
+            if result.ok:
+                build(r, overrides=["validate.slicer=prusaslicer"], cache_dir=cache, prints_dir=prints)
+        if not (prints / r.stem / "report.json").exists():
+            print(f"{r.stem}: no report (the build failed before validate)")
+            continue
+        png = prints / r.stem / "print.png"
+        if png.exists():
+            thumbnail(png, ROOT / "docs" / "gallery" / f"{r.stem}.png")
+        line = row(r.stem, prints, stage_seconds(r, cache))
+        print(line, flush=True)
+        rows.append(line)
+    if not args.names:
+        write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}.")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
