@@ -122,18 +122,21 @@ def needle_faces(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.n
 
 
 def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) -> int:
-    """Flip each needle's longest edge, in place; returns the number of flips.
+    """Flip each needle's longest edge, in place (faces and vertices); returns the number of flips.
 
     A needle ``(a, b, c)`` with ``c`` within a hair of its longest edge
     ``a -> b`` and the face ``(b, a, d)`` beyond it become ``(c, a, d)`` and
     ``(d, b, c)``: the neighbour split at ``c``, the surface moved by at most
-    the needle's height.
+    the needle's height. ``c`` is first moved onto the edge, so that the two
+    new faces tile the old neighbour exactly: left a hair off it, the faces
+    round ``c`` can fold through each other by that hair.
     """
     n = len(vertices)
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    owner = np.tile(np.arange(len(faces)), 3)
-    directed = {(int(a), int(b)): int(f) for (a, b), f in zip(e, owner)}
-    undirected = set(int(min(a, b)) * n + int(max(a, b)) for a, b in e)
+    key = e[:, 0] * n + e[:, 1]
+    order = np.argsort(key)
+    keys, owner = key[order], np.tile(np.arange(len(faces)), 3)[order]
+    undirected = set((np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])).tolist())
     touched: set[int] = set()
     flips = 0
     for f in needles.tolist():
@@ -143,13 +146,18 @@ def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) 
         lengths = [np.linalg.norm(vertices[tri[(k + 1) % 3]] - vertices[tri[k]]) for k in range(3)]
         k = int(np.argmax(lengths))
         a, b, c = int(tri[k]), int(tri[(k + 1) % 3]), int(tri[(k + 2) % 3])
-        g = directed.get((b, a))
-        if g is None or g in touched:
+        i = int(np.searchsorted(keys, b * n + a))
+        if i >= len(keys) or keys[i] != b * n + a:
+            continue
+        g = int(owner[i])
+        if g in touched:
             continue
         d = [int(v) for v in faces[g] if v != a and v != b]
         if len(d) != 1 or min(c, d[0]) * n + max(c, d[0]) in undirected:
             continue
         d = d[0]
+        ab = vertices[b] - vertices[a]
+        vertices[c] = vertices[a] + np.clip((vertices[c] - vertices[a]) @ ab / (ab @ ab), 0.0, 1.0) * ab
         faces[f] = (c, a, d)
         faces[g] = (d, b, c)
         undirected.add(min(c, d) * n + max(c, d))
@@ -180,7 +188,7 @@ def repair_slivers(
         ``kept[i]`` is the input face the output face ``i`` came from
         (a flipped pair keeps its two faces' indices).
     """
-    V, F, kept = vertices, faces.copy(), np.arange(len(faces))
+    V, F, kept = np.array(vertices, dtype=np.float64), faces.copy(), np.arange(len(faces))
     for _ in range(rounds):
         V, F, k = collapse_tiny_edges(V, F, tol_mm)
         kept = kept[k]
