@@ -257,8 +257,24 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     except ValidationError as exc:
         raise _error_line(source, exc.errors()[0], data, model) from None
     recipe = Recipe(validated, Path(path) if path is not None else None)
+    _check_across_sections(recipe, source)
     _check_budget(recipe, source)
     return recipe
+
+
+def _check_across_sections(recipe: Recipe, source: str) -> None:
+    """Each stage's ``check_recipe(recipe, source)``, where it has one: rules that read other sections.
+
+    A stage's section alone cannot say, for instance, that ``thicken.mode:
+    lattice`` needs ``surface.kind: tiling``; the stage's hook raises the
+    RecipeError.
+    """
+    from fabkit.stages import STAGES
+
+    for spec in STAGES:
+        hook = getattr(spec.module, "check_recipe", None)
+        if hook is not None:
+            hook(recipe, source)
 
 
 def surface_kinds() -> list[str]:

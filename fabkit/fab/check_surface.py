@@ -103,7 +103,9 @@ def check_surface(
     )
 
 
-def require_clearance(check_info: dict, thickness_mm: float) -> None:
+def require_clearance(
+    check_info: dict, thickness_mm: float, *, what: str = "wall", key: str = "thicken.thickness_mm (a thinner wall)"
+) -> None:
     """Refuse a wall that would fuse parts of the surface far apart on it.
 
     Parameters
@@ -112,7 +114,10 @@ def require_clearance(check_info: dict, thickness_mm: float) -> None:
         The check stage's info (``min_clearance_mm``, ``clearance_point_mm``,
         ``clearance_search_mm``, ``allowed``).
     thickness_mm : float
-        The wall about to be built.
+        The wall about to be built (or what stands across the surface: a
+        strut's diameter, a wall with its ridges on both faces).
+    what, key : str
+        What that thickness is, and the recipe key that makes it smaller, for the messages.
 
     Raises
     ------
@@ -129,7 +134,7 @@ def require_clearance(check_info: dict, thickness_mm: float) -> None:
     if gap is None:
         if thickness_mm > search:
             raise StageFailed(
-                f"the {thickness_mm:.2f} mm wall is thicker than the {search:.2f} mm the clearance was measured to",
+                f"the {thickness_mm:.2f} mm {what} is thicker than the {search:.2f} mm the clearance was measured to",
                 hint="check.clearance_search_mm (measure further), or check.allow: true",
             )
         return
@@ -137,7 +142,6 @@ def require_clearance(check_info: dict, thickness_mm: float) -> None:
         x, y, z = check_info.get("clearance_point_mm") or (float("nan"),) * 3
         raise StageFailed(
             f"parts of the surface far apart on it come {gap:.2f} mm close at ({x:.1f}, {y:.1f}, {z:.1f}) mm, "
-            f"less than the {thickness_mm:.2f} mm wall: the walls would fuse",
-            hint="embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), "
-            "thicken.thickness_mm (a thinner wall), or check.allow: true",
+            f"less than the {thickness_mm:.2f} mm {what}: the walls would fuse",
+            hint=f"embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), {key}, or check.allow: true",
         )

@@ -29,6 +29,8 @@ def thicken_surface(
     size_mm: float | None = None,
     scale_mm: float | None = None,
     rim: str = "round",
+    emboss_height_mm: float | None = None,
+    emboss_width_mm: float = 1.2,
     progress=None,
 ):
     """Scale an embedded surface to mm and thicken it into one verified closed solid.
@@ -43,6 +45,11 @@ def thicken_surface(
     size_mm, scale_mm : float or None
         See :func:`fabkit.fab.scale.scale_mm` (scale_mm wins).
     rim : "round" or "flat"
+    emboss_height_mm, emboss_width_mm : float
+        When the height is given, raise the lines between tiles of a tiling
+        by that much above the wall, ridges that wide (mm), on both faces of
+        the wall (the outside only on a closed surface); see
+        :mod:`fabkit.fab.emboss`. Their faces get the label ``tile_edges``.
 
     Returns
     -------
@@ -53,7 +60,11 @@ def thicken_surface(
         ``area_mm2``, ``surface_area_mm2`` (mid-surface), ``faces``, ``genus``,
         ``method``, ``rim``, ``wall_min_mm`` and ``wall_p01_mm`` (by rays cast
         inward from ``WALL_SAMPLES`` random points), ``seconds`` and the
-        offset's figures.
+        offset's figures; with emboss, ``emboss_segments`` (mesh edges),
+        ``emboss_lines`` (stretches of tile edge), ``emboss_sides``, ``emboss_unions``,
+        ``emboss_slivers`` (see :func:`fabkit.fab.emboss.emboss_wall`),
+        ``emboss_length_mm`` (ridge centre lines, all sides), ``wall_volume_mm3``
+        (before the ridges) and ``emboss_volume_mm3`` (what they add).
 
     Raises
     ------
@@ -106,10 +117,18 @@ def thicken_surface(
             "the thickened solid is not printable: " + "; ".join(problems),
             hint="thicken.thickness_mm or thicken.size_mm",
         )
+    labels = np.asarray(surface.face_labels, np.int32)[shell.source_face]
+    label_names = list(surface.label_names)
+    extra = {}
+    if emboss_height_mm:
+        Vs, Fs, labels, extra = _emboss(
+            surface, shell, len(V), Vs, Fs, labels, len(label_names), expected_genus, emboss_height_mm, emboss_width_mm, progress
+        )
+        label_names.append("tile_edges")
+        volume = mesh_volume(Vs, Fs)
     from fabkit.fab.walls import inward_thickness
 
     walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES, max_mm=5.0 * thickness_mm)
-    labels = np.asarray(surface.face_labels, np.int32)[shell.source_face]
     mid_area = mesh_area(V, F)
     ext = extents(Vs)
     info = {
@@ -125,11 +144,68 @@ def thicken_surface(
         "genus": int(report.genus),
         "method": "offset-split",
         "rim": rim,
-        "label_names": list(surface.label_names),
+        "label_names": label_names,
         "wall_min_mm": float(walls.min()),
         "wall_p01_mm": float(np.quantile(walls, 0.01)),
         "wall_samples": int(len(walls)),
         "seconds": round(time.monotonic() - t0, 3),
         **shell.info,
+        **extra,
     }
     return Solid(vertices=Vs, faces=Fs, face_labels=labels, info=info)
+
+
+def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, width_mm, progress):
+    """The wall (Vs, Fs, labels) with ridges along the tile boundaries, verified; and the emboss figures."""
+    from fabkit.errors import StageFailed
+    from fabkit.fab.emboss import emboss_wall, shell_sheets
+    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.fab.solidify import inspect_solid, mesh_volume
+    from fabkit.fab.thicken_geometry import directed_boundary
+    from fabkit.fab.tile_edges import tile_edges
+
+    try:
+        edges = tile_edges(surface, between_tiles_only=True)
+    except ValueError as exc:
+        raise StageFailed(f"cannot emboss: {exc}", hint="thicken.emboss: false") from None
+    closed = len(directed_boundary(np.asarray(surface.faces, np.int64))) == 0
+    wall_volume = mesh_volume(Vs, Fs)
+    V2, F2, L2, status, ridges, figures = emboss_wall(
+        Vs,
+        Fs,
+        labels,
+        shell_sheets(shell.vertices, n, closed),
+        edges.paths,
+        height_mm=height_mm,
+        width_mm=width_mm,
+        ridge_label=ridge_label,
+        progress=progress,
+    )
+    problems = []
+    if status != "NoError":
+        problems.append(f"manifold3d status {status}")
+    else:
+        report = inspect_solid(V2, F2, self_intersections=False)
+        if report.bodies != 1:
+            problems.append(f"{report.bodies} bodies, expected 1")
+        if report.genus != genus:
+            problems.append(f"genus {report.genus}, expected {genus}: ridges meet across a gap")
+        crossing = len(intersecting_pairs(V2, F2))
+        if crossing:
+            problems.append(f"{crossing} self-intersecting face pairs")
+    if problems:
+        raise StageFailed(
+            "the embossed solid is not printable: " + "; ".join(problems),
+            hint="thicken.emboss_height_mm (lower ridges) or thicken.emboss: false",
+        )
+    return V2, F2, L2, {
+        "emboss_height_mm": float(height_mm),
+        "emboss_width_mm": float(width_mm),
+        "emboss_segments": ridges.segments,
+        "emboss_lines": len(edges.paths),
+        "emboss_sides": ridges.sides,
+        "emboss_length_mm": ridges.length_mm,
+        "wall_volume_mm3": float(wall_volume),
+        "emboss_volume_mm3": float(mesh_volume(V2, F2) - wall_volume),
+        **figures,
+    }

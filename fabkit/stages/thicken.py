@@ -2,9 +2,13 @@
 
 The work is :func:`fabkit.fab.thicken_stage.thicken_surface`: offset sheets on
 both sides, the wall moved to one side where the surface bends tighter than
-half the wall (see :mod:`fabkit.fab.thicken`), a flat or half-round rim, the
-result checked by manifold3d (status, one body, genus) and by the
-self-intersection test before it is returned.
+half the wall (see :mod:`fabkit.fab.thicken`), a flat or half-round rim, on a
+tiling ridges raised along the lines between tiles (``emboss``, see
+:mod:`fabkit.fab.emboss`), the result checked by manifold3d (status, one
+body, genus) and by the self-intersection test before it is returned.
+
+``emboss: true`` needs ``surface.kind: tiling``, which :func:`check_recipe`
+asks when the recipe is loaded.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 1
+VERSION = 2
 
 
 class Section(SectionModel):
@@ -39,18 +43,58 @@ class Section(SectionModel):
         "solid",
         description="'solid': the whole surface as a wall; 'lattice' (only the tiling's edges as struts) is not available yet",
     )
+    emboss: bool | None = Field(
+        None,
+        description="raise the tiling's edges (the lines between tiles) above the wall on both faces (on a closed "
+        "surface, the outside), so one colour shows the pattern; null: on for surface.kind tiling, off otherwise",
+    )
+    emboss_height_mm: float = Field(
+        0.8, gt=0, le=10, description="how far the embossed ridges stand above the wall, mm"
+    )
+    emboss_width_mm: float = Field(
+        1.6,
+        gt=0,
+        le=20,
+        description="width of an embossed ridge where it meets the wall, mm; at least twice the height keeps it "
+        "round-topped, so that inward rays from it measure the wall beneath",
+    )
+
+
+def _is_tiling(recipe) -> bool:
+    return getattr(recipe.surface, "kind", None) == "tiling"
 
 
 def params(recipe) -> dict:
-    """The thicken section as the cache key and :func:`run` read it."""
-    return recipe.thicken.model_dump(mode="json")
+    """The thicken section as the cache key and :func:`run` read it, ``emboss`` resolved (null: on for tilings)."""
+    out = recipe.thicken.model_dump(mode="json")
+    if out["emboss"] is None:
+        out["emboss"] = _is_tiling(recipe) and out["mode"] == "solid"
+    return out
 
+
+def check_recipe(recipe, source: str) -> None:
+    """Refuse, when the recipe is loaded, what only a tiling can do: ``emboss: true``.
+
+    Raises
+    ------
+    fabkit.errors.RecipeError
+        One line naming the key.
+    """
+    from fabkit.errors import RecipeError
+
+    if not _is_tiling(recipe) and recipe.thicken.emboss:
+        kind = getattr(recipe.surface, "kind", None)
+        raise RecipeError(
+            source,
+            "thicken.emboss",
+            f"true raises a tiling's edges and needs surface.kind: tiling, not {kind!r}; use thicken.emboss: false",
+        )
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     """Thicken the embedded surface; see :func:`fabkit.fab.thicken_stage.thicken_surface`."""
     from fabkit.errors import StageFailed
-    from fabkit.fab.thicken_stage import thicken_surface
+    from fabkit.fab.check_surface import require_clearance
     from fabkit.mesh import Embedding, IntrinsicMesh
 
     p = Section(**params)
@@ -59,11 +103,21 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
             "thicken.mode 'lattice' is not implemented yet: only whole-surface walls can be printed",
             hint="thicken.mode: solid",
         )
-    from fabkit.fab.check_surface import require_clearance
-
-    require_clearance(inputs["check"].info, p.thickness_mm)
     surface = IntrinsicMesh.from_artifact(inputs["surface"])
     embedding = Embedding.from_artifact(inputs["embed"])
+    from fabkit.fab.thicken_stage import thicken_surface
+
+    emboss = bool(p.emboss)
+    if emboss:
+        # Ridges on two facing walls may cross: keep air between them too.
+        require_clearance(
+            inputs["check"].info,
+            p.thickness_mm + 2.0 * p.emboss_height_mm,
+            what="wall with its embossed ridges on both faces",
+            key="thicken.emboss_height_mm or thicken.thickness_mm (lower ridges, a thinner wall), thicken.emboss: false",
+        )
+    else:
+        require_clearance(inputs["check"].info, p.thickness_mm)
     solid = thicken_surface(
         surface,
         embedding,
@@ -71,6 +125,8 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         size_mm=p.size_mm,
         scale_mm=p.scale_mm,
         rim=p.rim,
+        emboss_height_mm=p.emboss_height_mm if emboss else None,
+        emboss_width_mm=p.emboss_width_mm,
         progress=progress,
     )
     return solid.to_artifact()
