@@ -7,8 +7,9 @@ tiling ridges raised along the lines between tiles (``emboss``, see
 :mod:`fabkit.fab.emboss`), the result checked by manifold3d (status, one
 body, genus) and by the self-intersection test before it is returned.
 
-``emboss: true`` needs ``surface.kind: tiling``, which :func:`check_recipe`
-asks when the recipe is loaded.
+``mode: lattice`` prints a tiling's edges alone, as round struts
+(:func:`fabkit.fab.lattice.lattice_solid`); it needs ``surface.kind:
+tiling``, which :func:`check_recipe` asks when the recipe is loaded.
 """
 
 from __future__ import annotations
@@ -41,8 +42,10 @@ class Section(SectionModel):
     )
     mode: Literal["solid", "lattice"] = Field(
         "solid",
-        description="'solid': the whole surface as a wall; 'lattice' (only the tiling's edges as struts) is not available yet",
+        description="'solid': the whole surface as a wall; 'lattice': only the tiling's edges, as round struts of "
+        "strut_mm joined at the tiling's vertices (a wire model; needs surface.kind: tiling)",
     )
+    strut_mm: float = Field(2.0, gt=0, le=50, description="mode lattice: strut diameter, mm")
     emboss: bool | None = Field(
         None,
         description="raise the tiling's edges (the lines between tiles) above the wall on both faces (on a closed "
@@ -73,7 +76,7 @@ def params(recipe) -> dict:
 
 
 def check_recipe(recipe, source: str) -> None:
-    """Refuse, when the recipe is loaded, what only a tiling can do: ``emboss: true``.
+    """Refuse, when the recipe is loaded, what only a tiling can do: ``mode: lattice`` and ``emboss: true``.
 
     Raises
     ------
@@ -82,8 +85,17 @@ def check_recipe(recipe, source: str) -> None:
     """
     from fabkit.errors import RecipeError
 
-    if not _is_tiling(recipe) and recipe.thicken.emboss:
-        kind = getattr(recipe.surface, "kind", None)
+    if _is_tiling(recipe):
+        return
+    kind = getattr(recipe.surface, "kind", None)
+    if recipe.thicken.mode == "lattice":
+        raise RecipeError(
+            source,
+            "thicken.mode",
+            f"'lattice' prints a tiling's edges as struts and needs surface.kind: tiling, not {kind!r}; "
+            "use thicken.mode: solid",
+        )
+    if recipe.thicken.emboss:
         raise RecipeError(
             source,
             "thicken.emboss",
@@ -92,19 +104,22 @@ def check_recipe(recipe, source: str) -> None:
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
-    """Thicken the embedded surface; see :func:`fabkit.fab.thicken_stage.thicken_surface`."""
-    from fabkit.errors import StageFailed
+    """Thicken the embedded surface (see :func:`fabkit.fab.thicken_stage.thicken_surface`) or, in mode
+    lattice, build its tiling's wire model (see :func:`fabkit.fab.lattice.lattice_solid`)."""
     from fabkit.fab.check_surface import require_clearance
     from fabkit.mesh import Embedding, IntrinsicMesh
 
     p = Section(**params)
-    if p.mode != "solid":
-        raise StageFailed(
-            "thicken.mode 'lattice' is not implemented yet: only whole-surface walls can be printed",
-            hint="thicken.mode: solid",
-        )
     surface = IntrinsicMesh.from_artifact(inputs["surface"])
     embedding = Embedding.from_artifact(inputs["embed"])
+    if p.mode == "lattice":
+        from fabkit.fab.lattice import lattice_solid
+
+        require_clearance(inputs["check"].info, p.strut_mm, what="strut", key="thicken.strut_mm (thinner struts)")
+        solid = lattice_solid(
+            surface, embedding, strut_mm=p.strut_mm, size_mm=p.size_mm, scale_mm=p.scale_mm, progress=progress
+        )
+        return solid.to_artifact()
     from fabkit.fab.thicken_stage import thicken_surface
 
     emboss = bool(p.emboss)
