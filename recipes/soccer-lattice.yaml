@@ -1,4 +1,4 @@
-# The hyperbolic soccer ball as a wire model: its tile edges alone, as 2 mm struts meeting in spheres, three layers deep
+# The hyperbolic soccer ball as a wire model: its tile edges alone, as 2 mm struts joined at the tiling's vertices, three layers deep
 name: soccer-lattice
 surface: {kind: tiling, pattern: soccer, depth: 3}
 embed:   {seed: 0}
