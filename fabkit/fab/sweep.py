@@ -28,8 +28,13 @@ from fabkit.constants import TOL
 CLEAN_MM = 1e-4
 
 #: Edges shorter and faces thinner than this (mm) are repaired after a union
-#: (:func:`fabkit.fab.support_mesh.repair_slivers`): the support stage's figure
-#: (:data:`fabkit.fab.support.SLIVER_MM`), so it finds nothing of ours left to repair.
+#: (:func:`fabkit.fab.support_mesh.repair_slivers`): a micrometre, far below print
+#: resolution, and ten times the support stage's own figure, so that the darts
+#: (a thin triangle with one short edge) it would try to flip are collapsed here.
+REPAIR_MM = 100 * TOL.weld_mm
+
+#: What a union must leave no slivers under (mm): the support stage's figure
+#: (:data:`fabkit.fab.support.SLIVER_MM`), so it finds nothing of ours to repair.
 SLIVER_MM = 10 * TOL.weld_mm
 
 #: Rounds of that repair (one fix can expose another).
@@ -251,5 +256,22 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         mine = src == base_id
         face_id = np.asarray(mesh.face_id, np.int64)
         out[mine] = np.asarray(labels, np.int32)[face_id[mine]]
-    V, Fo, kept = repair_slivers(V, Fo, SLIVER_MM, rounds=SLIVER_ROUNDS)
-    return V, Fo, out[kept], status
+    V, Fo, kept = repair_slivers(V, Fo, REPAIR_MM, rounds=SLIVER_ROUNDS)
+    keep = ~_back_to_back(Fo)
+    Fo = Fo[keep]
+    used = np.unique(Fo)
+    lut = np.full(len(V), -1, np.int64)
+    lut[used] = np.arange(len(used))
+    return V[used], lut[Fo], out[kept][keep], status
+
+
+def _back_to_back(faces: np.ndarray) -> np.ndarray:
+    """(m,) bool: faces that another face repeats with the other winding (a fin of no volume).
+
+    Collapsing the short edges of a pocket of nanometres can leave one; its
+    two faces share all their edges with each other only, so dropping both
+    leaves the rest closed.
+    """
+    key = np.sort(faces, axis=1)
+    _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return count[inverse.reshape(-1)] == 2
