@@ -51,6 +51,9 @@ CLEAN_MM = 1e-4
 #: union (ten times the weld tolerance the degenerate check uses).
 SLIVER_MM = 10 * TOL.weld_mm
 
+#: Air pockets sealed between struts and the model smaller than this (mm^3) are filled.
+POCKET_MM3 = 1.0
+
 #: Unions tried (each with the struts turned further) before giving up on
 #: vertices that coincide in float32.
 UNION_ATTEMPTS = 4
@@ -299,7 +302,26 @@ def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap
     united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
     # Collapse the slivers the union leaves where struts cut faces (edges far
     # below print resolution), so that no two vertices meet in float32.
-    return united.simplify(CLEAN_MM)
+    return _fill_pockets(united.simplify(CLEAN_MM))
+
+
+def _fill_pockets(united):
+    """The union without the air pockets a strut can seal against the model, if they are all tiny.
+
+    A strut tip landing beside a ridge or in a fold can close off a pocket
+    of air far below print resolution (nanolitres); its shell would count as
+    a second body. When every body but one has negative volume (a pocket)
+    under ``POCKET_MM3``, the pockets are filled; anything else is left for
+    the bodies check.
+    """
+    parts = united.decompose()
+    if len(parts) < 2:
+        return united
+    solids = [p for p in parts if p.volume() > 0]
+    pockets = [p for p in parts if p.volume() <= 0]
+    if len(solids) != 1 or max(-p.volume() for p in pockets) >= POCKET_MM3:
+        return united
+    return solids[0]
 
 
 def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, base_label: int, strut_label: int):
