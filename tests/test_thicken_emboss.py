@@ -184,7 +184,7 @@ def test_emboss_on_the_soccer_ball_raises_the_outside_only():
     shell = thicken_offset(V, mesh.faces, T_MM)
     edges = tile_edges(mesh, between_tiles_only=True)
     assert len(edges.segments) == len(_between_tiles(mesh)) == len(tile_edges(mesh).segments)  # no outline
-    sheets = shell_sheets(shell.vertices, len(V), closed=True)
+    sheets = shell_sheets(shell.vertices, len(V), one_side=True)
     ridges = ridges_on_shell(sheets, edges.paths, height_mm=H_MM, width_mm=W_MM)
     assert ridges.sides == 1
     labels = np.zeros(len(shell.faces), np.int32)
@@ -196,3 +196,20 @@ def test_emboss_on_the_soccer_ball_raises_the_outside_only():
     assert radius.max() >= s + T_MM / 2 + 0.95 * H_MM  # ridges outside
     assert radius.min() >= s - T_MM / 2 - 0.05  # a smooth inside (chords sag a hair)
     assert radius[np.unique(Fu[Lu == 1])].min() >= s - T_MM / 2 - 0.05
+
+
+def test_emboss_on_the_outer_face_only_leaves_the_other_flat(flat):
+    """emboss_sides: outer (a sheet lying on the bed): ridges on the side the normals point to, none on the other."""
+    mesh, plain, both = flat
+    emb = Embedding(positions=np.c_[mesh.uv, np.zeros(len(mesh.uv))], residual=np.zeros(len(mesh.springs)))
+    sol = thicken_surface(
+        mesh, emb, thickness_mm=T_MM, scale_mm=SCALE, emboss_height_mm=H_MM, emboss_width_mm=W_MM, emboss_sides="outer"
+    )
+    assert sol.info["emboss_sides"] == 1 and inspect_solid(sol.vertices, sol.faces).ok
+    z = sol.vertices[:, 2]
+    up = 1.0 if z.max() > -z.min() else -1.0  # the outer side: where the normals of the uv-plane's faces point
+    assert up * z.max() == pytest.approx(T_MM / 2 + H_MM, abs=1e-6)
+    assert -up * z.min() <= T_MM / 2 + 1e-6  # the other face is the plain wall's
+    np.testing.assert_allclose(
+        sol.info["volume_mm3"] - plain.info["volume_mm3"], 0.5 * (both.info["volume_mm3"] - plain.info["volume_mm3"]), rtol=1e-3
+    )

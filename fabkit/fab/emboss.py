@@ -1,7 +1,7 @@
 """Emboss a tiling's edges: ridges raised on the thickened wall along the lines between tiles.
 
-A ridge runs on each face of the wall (on a closed surface, the outside
-only) along every mesh edge that has faces of two different tiles on its two
+A ridge runs on each face of the wall (or on the outer one only; on a
+closed surface, the outside only) along every mesh edge that has faces of two different tiles on its two
 sides. Its cross-section (:func:`ridge_profile`) stands ``height_mm`` above
 the wall's sheet and is ``width_mm`` across where it meets it; below the
 sheet it continues into the wall (``DEPTH_FRACTION`` of the wall deep), so
@@ -220,12 +220,13 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
     return V, F, L, status, ridges, {"emboss_unions": attempt, "emboss_slivers": int(len(bad)) - 2 * int(len(crossing))}
 
 
-def shell_sheets(shell_vertices: np.ndarray, n: int, closed: bool):
+def shell_sheets(shell_vertices: np.ndarray, n: int, one_side: bool):
     """The sheets of a :func:`fabkit.fab.thicken.build_shell` shell for :func:`ridges_on_shell`.
 
     The shell's first ``n`` vertices are the outer sheet at the surface's
-    vertices, the next ``n`` the inner sheet; on a closed surface only the
-    outer one shows.
+    vertices (the side its normals point to), the next ``n`` the inner
+    sheet; ``one_side`` keeps the outer one only (a closed surface shows no
+    other).
     """
     top = np.asarray(shell_vertices[:n], np.float64)
     bottom = np.asarray(shell_vertices[n : 2 * n], np.float64)
@@ -233,6 +234,6 @@ def shell_sheets(shell_vertices: np.ndarray, n: int, closed: bool):
     wall = np.linalg.norm(d, axis=1)
     normal = d / np.maximum(wall, 1e-300)[:, None]
     sheets = [(top, normal, wall)]
-    if not closed:
+    if not one_side:
         sheets.append((bottom, -normal, wall))
     return sheets

@@ -30,7 +30,8 @@ def thicken_surface(
     scale_mm: float | None = None,
     rim: str = "round",
     emboss_height_mm: float | None = None,
-    emboss_width_mm: float = 1.2,
+    emboss_width_mm: float = 1.6,
+    emboss_sides: str = "both",
     progress=None,
 ):
     """Scale an embedded surface to mm and thicken it into one verified closed solid.
@@ -47,9 +48,11 @@ def thicken_surface(
     rim : "round" or "flat"
     emboss_height_mm, emboss_width_mm : float
         When the height is given, raise the lines between tiles of a tiling
-        by that much above the wall, ridges that wide (mm), on both faces of
-        the wall (the outside only on a closed surface); see
+        by that much above the wall, ridges that wide (mm); see
         :mod:`fabkit.fab.emboss`. Their faces get the label ``tile_edges``.
+    emboss_sides : "both" or "outer"
+        Ridges on both faces of the wall, or on the outer one only (the side
+        the normals point to); a closed surface gets its outside only.
 
     Returns
     -------
@@ -122,7 +125,8 @@ def thicken_surface(
     extra = {}
     if emboss_height_mm:
         Vs, Fs, labels, extra = _emboss(
-            surface, shell, len(V), Vs, Fs, labels, len(label_names), expected_genus, emboss_height_mm, emboss_width_mm, progress
+            surface, shell, len(V), Vs, Fs, labels, len(label_names), expected_genus, emboss_height_mm, emboss_width_mm,
+            emboss_sides, progress,
         )
         label_names.append("tile_edges")
         volume = mesh_volume(Vs, Fs)
@@ -155,7 +159,7 @@ def thicken_surface(
     return Solid(vertices=Vs, faces=Fs, face_labels=labels, info=info)
 
 
-def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, width_mm, progress):
+def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, width_mm, sides, progress):
     """The wall (Vs, Fs, labels) with ridges along the tile boundaries, verified; and the emboss figures."""
     from fabkit.errors import StageFailed
     from fabkit.fab.emboss import emboss_wall, shell_sheets
@@ -174,7 +178,7 @@ def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, wi
         Vs,
         Fs,
         labels,
-        shell_sheets(shell.vertices, n, closed),
+        shell_sheets(shell.vertices, n, one_side=closed or sides == "outer"),
         edges.paths,
         height_mm=height_mm,
         width_mm=width_mm,

@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 3
+VERSION = 4
 
 
 class Section(SectionModel):
@@ -50,6 +50,12 @@ class Section(SectionModel):
         None,
         description="raise the tiling's edges (the lines between tiles) above the wall on both faces (on a closed "
         "surface, the outside), so one colour shows the pattern; null: on for surface.kind tiling, off otherwise",
+    )
+    emboss_sides: Literal["both", "outer"] = Field(
+        "both",
+        description="which faces of the wall get the ridges: 'both', or 'outer' only (the side the surface's normals "
+        "point to; a closed surface always has only its outside embossed): for a sheet lying on the bed, whose face "
+        "on the bed would otherwise stand on its ridges",
     )
     emboss_height_mm: float = Field(
         0.8, gt=0, le=10, description="how far the embossed ridges stand above the wall, mm"
@@ -142,6 +148,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         rim=p.rim,
         emboss_height_mm=p.emboss_height_mm if emboss else None,
         emboss_width_mm=p.emboss_width_mm,
+        emboss_sides=p.emboss_sides,
         progress=progress,
     )
     return solid.to_artifact()
