@@ -24,8 +24,13 @@ class RecipeError(FabkitError):
         self.source = source
         self.key = key
         self.message = message
-        where = f"{source}: {key}" if key else source
-        super().__init__(f"{where}: {message}")
+        where = f"{_one_line(source)}: {_one_line(key)}" if key else _one_line(source)
+        super().__init__(f"{where}: {_one_line(message)}")
+
+
+def _one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped, so an error stays one line."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in str(text))
 
 
 class InputError(FabkitError):

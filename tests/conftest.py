@@ -2,8 +2,15 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+
+# Property tests draw the same examples on every run (a test run is as
+# deterministic as a build); HYPOTHESIS_PROFILE=explore draws new ones.
+settings.register_profile("default", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 REPO = Path(__file__).resolve().parent.parent
 
