@@ -514,3 +514,41 @@ def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
     islands, _, _ = find_islands(to_manifold(V, s.faces), 0.2, float(V[:, 2].min()), float(V[:, 2].max()))
     assert islands == []
     assert s.info["supports_landing"]["base"] >= 1
+
+
+def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
+    """Each trough's lowest point keeps its strut: the second leans its foot clear of the first."""
+    from manifold3d import Manifold, OpType
+
+    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.fab.struts import StrutOptions, strut_solid
+    from fabkit.fab.support import FOOT_GAP_MM, MAX_LEAN, Strut, space_bed_feet
+
+    so = StrutOptions(pillar_mm=2.0)
+    a = Strut(np.array([0.0, 0.0, 10.0]), 0.0, "bed", minimum=True)
+    b = Strut(np.array([1.5, 0.0, 10.5]), 0.0, "bed", minimum=True)
+    kept, dropped = space_bed_feet([a, b], so)
+    assert dropped == 0 and len(kept) == 2
+    tops = {tuple(s.top): s for s in kept}
+    assert tops[(0.0, 0.0, 10.0)].bottom_xy is None  # the lower one stands straight
+    leaned = tops[(1.5, 0.0, 10.5)]
+    run = np.linalg.norm(leaned.bottom_xy - leaned.top[:2])
+    assert np.linalg.norm(leaned.bottom_xy) >= so.pillar_mm + FOOT_GAP_MM - 1e-9
+    assert run <= MAX_LEAN * 10.5
+    united = Manifold.batch_boolean(
+        [strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy) for s in kept], OpType.Add
+    )
+    mesh = united.to_mesh64()
+    V = np.asarray(mesh.vert_properties)[:, :3]
+    F = np.asarray(mesh.tri_verts, np.int64)
+    assert united.status().name == "NoError" and len(intersecting_pairs(V, F)) == 0
+    bottom = V[:, 2] < 1e-9
+    # the feet on the bed stay apart: the footprint is two discs, not one
+    from scipy.sparse.csgraph import connected_components
+    from scipy.sparse import coo_matrix
+
+    on = np.flatnonzero(bottom)
+    fb = F[np.all(bottom[F], axis=1)]
+    g = coo_matrix((np.ones(2 * len(fb)), (np.r_[fb[:, 0], fb[:, 1]], np.r_[fb[:, 1], fb[:, 2]])), shape=(len(V), len(V)))
+    n, lab = connected_components(g, directed=False)
+    assert len(set(lab[on])) == 2

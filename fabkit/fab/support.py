@@ -108,11 +108,15 @@ def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], 
     """Keep the feet of struts standing on the bed apart.
 
     Two feet that touch meet in the bed's plane, where their union leaves
-    slivers that fold (zero-area and crossing faces in the STL). Each foot
-    shrinks to leave :data:`FOOT_GAP_MM` to its nearest neighbour, down to the
-    pillar's radius; of two pillars closer than that, the one holding the
-    higher point goes (its neighbour holds the overhang within the strut
-    spacing). Returns the struts kept and the number dropped.
+    slivers that fold (zero-area and crossing faces in the STL). Struts are
+    placed in turn, those holding a trough's lowest point first (else that
+    point's first layer prints in mid-air), then from the lowest point up. A
+    strut whose pillar would stand within :data:`FOOT_GAP_MM` of one already
+    placed leans its foot away, if it can within :data:`MAX_LEAN`, when it
+    holds a trough's lowest point; any other such strut goes (its neighbour
+    holds the overhang within the strut spacing). Then each foot shrinks to
+    leave the gap to its nearest neighbour, down to the pillar's radius.
+    Returns the struts kept and the number dropped.
     """
     from scipy.spatial import cKDTree
 
@@ -121,19 +125,43 @@ def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], 
         return struts, 0
     xy = np.array([struts[k].top[:2] for k in bed])
     z = np.array([struts[k].top[2] for k in bed])
-    r_pil = 0.5 * so.pillar_mm
-    tree = cKDTree(xy)
-    keep = np.ones(len(bed), dtype=bool)
-    done = np.zeros(len(bed), dtype=bool)
     minimum = np.array([struts[k].minimum for k in bed])
+    r_pil = 0.5 * so.pillar_mm
+    reach = 2 * r_pil + FOOT_GAP_MM
+    foot_xy = xy.copy()
+    keep = np.zeros(len(bed), dtype=bool)
+    leaned = np.zeros(len(bed), dtype=bool)
+    tree = cKDTree(xy)
+    ang = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    around = np.column_stack([np.cos(ang), np.sin(ang)])
+
+    def crowded(p: np.ndarray) -> np.ndarray:
+        """Placed struts whose foot is within reach of ``p``: near by top (leaning is short) or leaned."""
+        near = np.asarray(tree.query_ball_point(p, reach + MAX_LEAN * float(z.max())), dtype=np.int64)
+        near = near[keep[near]]
+        return near[np.linalg.norm(foot_xy[near] - p, axis=1) < reach]
+
     for a in np.lexsort((z, ~minimum)):  # troughs' lowest points first, then the lowest points
-        done[a] = True
-        if keep[a]:
-            near = np.asarray(tree.query_ball_point(xy[a], 2 * r_pil + FOOT_GAP_MM), dtype=np.int64)
-            keep[near[~done[near]]] = False
+        clash = crowded(xy[a])
+        if not len(clash):
+            keep[a] = True
+            continue
+        if not minimum[a]:
+            continue
+        away = xy[a] - foot_xy[clash].mean(axis=0)
+        first = np.arctan2(away[1], away[0]) if np.linalg.norm(away) > 0 else 0.0
+        order = np.argsort(np.abs(np.angle(np.exp(1j * (ang - first)))))  # straight away first
+        for step in np.arange(0.25, MAX_LEAN * z[a] + 1e-9, 0.25) * r_pil:
+            for d in around[order]:
+                q = xy[a] + step * d
+                if not len(crowded(q)):
+                    foot_xy[a], keep[a], leaned[a] = q, True, True
+                    break
+            if keep[a]:
+                break
     foot = np.full(len(bed), so.pillar_mm)
     if keep.sum() >= 2:
-        dist, _ = cKDTree(xy[keep]).query(xy[keep], k=2)
+        dist, _ = cKDTree(foot_xy[keep]).query(foot_xy[keep], k=2)
         foot[keep] = np.clip(0.5 * dist[:, 1] - FOOT_GAP_MM, r_pil, so.pillar_mm)
     where = {int(k): i for i, k in enumerate(bed)}
     out = []
@@ -142,7 +170,8 @@ def space_bed_feet(struts: list[Strut], so: StrutOptions) -> tuple[list[Strut], 
         if i is None:
             out.append(s)
         elif keep[i]:
-            out.append(Strut(s.top, s.bottom_z, s.bottom, float(foot[i]), s.bottom_xy, s.minimum))
+            bottom_xy = foot_xy[i].copy() if leaned[i] else s.bottom_xy
+            out.append(Strut(s.top, s.bottom_z, s.bottom, float(foot[i]), bottom_xy, s.minimum))
     return out, int((~keep).sum())
 
 
