@@ -86,6 +86,32 @@ def test_annulus_hangs_from_its_pinned_inner_ring():
     assert e.info["residual_rms"] <= 2e-3
 
 
+def test_disk_hung_from_its_centre_hangs_below_it():
+    """Gravity with a pinned centre: the rim ends well below the centre, the lengths still within tolerance.
+
+    The start, grown flat about the centre, meets the tolerance long before
+    gravity has swung the disk down; only the settle phase (on by default
+    with gravity) goes on to the energy's minimum, where it hangs.
+    """
+    radius = 1.5
+    m = generate(disk.Section(radius=radius, edge_length=0.2))
+    centre = select_pins(m, ["centre"])
+    rim = _boundary(m)
+    e = embed(m, EmbedOptions(gravity=0.005, pins=["centre"]))
+    z = e.positions[:, 2]
+    z_centre = float(z[centre][0])
+    assert z[rim].mean() < z_centre - 0.3 * radius, (z[rim].mean(), z_centre)
+    assert np.mean(z < z_centre) > 0.9  # the centre is (nearly) the highest point
+    assert e.info["residual_rms"] <= 1e-3 and e.info["residual_max"] <= 2e-2, e.info
+    assert e.info["stop_reason"] == "converged"
+
+
+def _boundary(m) -> np.ndarray:
+    from fabkit.embedding.intrinsic import boundary_loops
+
+    return np.concatenate(boundary_loops(m.faces))
+
+
 @pytest.mark.slow
 def test_floor_is_never_crossed():
     m = generate(disk.Section(radius=1.2, edge_length=0.12))
@@ -134,6 +160,11 @@ def test_same_seed_same_positions_bit_for_bit():
     assert np.array_equal(a.positions, b.positions)
     c = embed(m, EmbedOptions(seed=6))
     assert not np.array_equal(a.positions, c.positions)
+    # settling under gravity (the preconditioned L-BFGS) too
+    small = generate(disk.Section(radius=1.0, edge_length=0.2))
+    hung = [embed(small, EmbedOptions(seed=5, gravity=0.005, pins=["centre"])) for _ in range(2)]
+    assert hung[0].info["iterations"] > 0
+    assert np.array_equal(hung[0].positions, hung[1].positions)
 
 
 def test_default_embedding_of_a_disk_is_good_and_reports_itself():

@@ -120,3 +120,49 @@ def test_lbfgs_stops_on_a_plateau_instead_of_running_to_the_limit():
     assert res.stop_reason == "stalled"
     assert res.iterations < 1000
     assert res.rms > 0.1  # the lengths really cannot be met
+
+
+def _pendulum():
+    """A bob of weight 0.5 on a spring (rest 1, stiffness 100) from a pin at the origin, started level at rest length."""
+    energy = Energy([Springs(np.array([0]), np.array([1]), np.array([1.0]), np.array([100.0])), Gravity(np.array([0.0, 0.5]))])
+    x0 = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    return energy, x0
+
+
+@pytest.mark.parametrize("precondition", [False, True])
+def test_settling_hangs_the_pendulum_where_the_residual_alone_stops_at_once(precondition):
+    """Closed form: the bob hangs straight down, the spring stretched by weight / stiffness = 0.005.
+
+    The start already meets the length tolerance, so a solve that stops on the
+    residual alone never moves; settling goes on to the energy's minimum.
+    """
+    from fabkit.embedding.solvers import Stop, lbfgs
+
+    energy, x0 = _pendulum()
+    edges, rest = np.array([[0, 1]]), np.array([1.0])
+    early = lbfgs(energy, x0, np.array([1]), Stop(edges, rest, 1e-2, 2e-2, 10_000))
+    assert early.iterations == 0 and early.stop_reason == "converged"
+    np.testing.assert_array_equal(early.x, x0)
+    stop = Stop(edges, rest, 1e-2, 2e-2, 10_000, settle=True, settle_rtol=1e-12)
+    res = lbfgs(energy, x0, np.array([1]), stop, precondition=precondition)
+    assert res.stop_reason == "converged" and res.iterations > 0
+    np.testing.assert_allclose(res.x[1], [0.0, 0.0, -1.005], atol=1e-6)
+    np.testing.assert_array_equal(res.x[0], x0[0])  # the pin stays
+
+
+def test_spring_laplacian_solver_inverts_the_stiffness_laplacian(mesh):
+    from fabkit.embedding.solvers import spring_laplacian_solver
+
+    k = 1.0 / mesh.rest**2
+    energy = Energy([Springs(mesh.springs[:, 0], mesh.springs[:, 1], mesh.rest, k), Gravity(np.ones(mesh.n_vertices))])
+    n = mesh.n_vertices
+    free = np.arange(1, n)  # vertex 0 held
+    L = np.zeros((n, n))
+    np.add.at(L, (mesh.springs[:, 0], mesh.springs[:, 0]), k)
+    np.add.at(L, (mesh.springs[:, 1], mesh.springs[:, 1]), k)
+    np.add.at(L, (mesh.springs[:, 0], mesh.springs[:, 1]), -k)
+    np.add.at(L, (mesh.springs[:, 1], mesh.springs[:, 0]), -k)
+    L = L[np.ix_(free, free)] + 1e-6 * np.mean(np.diag(L[np.ix_(free, free)])) * np.eye(n - 1)
+    q = np.random.default_rng(1).normal(size=(n - 1, 3))
+    z = spring_laplacian_solver(energy, n, free)(q.ravel()).reshape(-1, 3)
+    np.testing.assert_allclose(L @ z, q, rtol=1e-8, atol=1e-8)

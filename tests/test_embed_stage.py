@@ -23,7 +23,7 @@ def _recipe(**thicken):
 def test_section_defaults_and_strictness():
     s = stage.Section()
     assert s.solver == "default" and s.bending == 0.01 and s.tolerance.rms == 1e-3 and s.tolerance.max == 2e-2
-    assert s.clearance_mm == 0.4 and s.gap_mm == 2.4 and s.gravity == 0 and s.floor is None
+    assert s.clearance_mm == 0.4 and s.gap_mm == 2.4 and s.gravity == 0 and s.floor is None and s.settle == "auto"
     with pytest.raises(ValidationError):
         stage.Section(solver="newton_raphson")
     with pytest.raises(ValidationError):

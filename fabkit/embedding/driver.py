@@ -74,6 +74,15 @@ class EmbedOptions:
     ring_tolerance : float
         Rings are relaxed to this fraction of the tolerances, so that the
         whole surface meets them without a long final polish.
+    settle : str
+        ``auto`` (on when gravity or a floor acts), ``on`` or ``off``: once
+        the residual is within tolerance, the last relaxation of the whole
+        surface goes on until the energy stops falling (see
+        :meth:`fabkit.embedding.solvers.Stop.settled`).
+    settle_rtol : float
+        Settled when the energy fell by less than this fraction in
+        ``settle_window`` iterations.
+    settle_window : int
     """
 
     solver: str = "default"
@@ -100,6 +109,9 @@ class EmbedOptions:
     window: float = 0.6
     ring_iterations: int = 2000
     ring_tolerance: float = 0.8
+    settle: str = "auto"
+    settle_rtol: float = 1e-7
+    settle_window: int = 100
 
 
 def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
@@ -270,13 +282,20 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     if start not in STARTS:
         raise ValueError(f"unknown start {start!r}; expected auto or one of {', '.join(STARTS)}")
 
+    if options.settle not in ("auto", "on", "off"):
+        raise ValueError(f"unknown settle {options.settle!r}; expected auto, on or off")
+    # Gravity and a floor are loads the residual does not see: only a minimum of the energy shows them.
+    settle = options.settle == "on" or (options.settle == "auto" and (options.gravity != 0 or options.floor is not None))
+
     deadline = t0 + float(options.time_limit_s)
     minimise = SOLVERS[SOLVER_OF[options.solver]]
     budget = {"left": int(options.max_iterations), "used": 0}
     state = {"fraction": 0.0}
     report = _report_fn(progress, t0, lambda: state["fraction"])
 
-    def relax(x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None, tighter: float = 1.0) -> SolveResult:
+    def relax(
+        x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None, tighter: float = 1.0, settle: bool = False
+    ) -> SolveResult:
         is_free = np.zeros(n, dtype=bool)
         is_free[free] = True
         on = placed[springs.i] & placed[springs.j]
@@ -295,7 +314,11 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         emask = placed[edges[:, 0]] & placed[edges[:, 1]] & (is_free[edges[:, 0]] | is_free[edges[:, 1]])
         cap = budget["left"] if max_iterations is None else min(budget["left"], max_iterations)
         stop = Stop(edges[emask], edge_rest[emask], tighter * options.rms, tighter * options.max, max(cap, 0), deadline)
-        res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report)
+        if settle:
+            stop.settle, stop.settle_rtol, stop.settle_window = True, float(options.settle_rtol), int(options.settle_window)
+        # settling: the Laplacian-preconditioned L-BFGS swings the whole sheet where plain L-BFGS creeps
+        extra = {"precondition": True} if settle and SOLVER_OF[options.solver] == "lbfgs" else {}
+        res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report, **extra)
         budget["left"] -= res.iterations
         budget["used"] += res.iterations
         x[:] = res.x
@@ -330,13 +353,13 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         )
         state["fraction"] = 1.0
         _update_gap(rep, x, options, h)
-        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
     elif schedule == "none":
         x = STARTS[start](mesh, rng) if start_positions is None else np.array(start_positions, dtype=np.float64, copy=True).reshape(n, 3)
         if start_positions is not None:
             start = "given"
         state["fraction"] = None
-        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
     else:
         raise ValueError(f"unknown schedule {schedule!r}; expected auto, grow or none")
     # The hinge trades a little length error for smoothness; where it keeps the
@@ -345,7 +368,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     while hinge is not None and results[-1].stop_reason == "stalled" and softened < 3 and time.monotonic() < deadline and budget["left"] > 0:
         hinge = Hinge(hinge.faces, hinge.fa, hinge.fb, hinge.weight / 10, hinge.eps)
         softened += 1
-        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0]))
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
 
     final = results[-1]
     emb = _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)

@@ -132,15 +132,21 @@ class Energy:
     def __init__(self, terms: list):
         self.terms = list(terms)
         self.evaluations = 0
+        #: sum of the terms' absolute values at the last evaluation: the energy's size without the
+        #: cancellation of gravity (negative below the pins) against the springs
+        self.magnitude = 0.0
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         self.evaluations += 1
         total = 0.0
+        magnitude = 0.0
         grad = np.zeros_like(x)
         for term in self.terms:
             e, g = term.value_grad(x)
             total += e
+            magnitude += abs(e)
             grad += g
+        self.magnitude = magnitude
         return total, grad
 
     def parts(self, x: np.ndarray) -> dict[str, float]:

@@ -12,7 +12,10 @@ report, **options) -> SolveResult`` and is listed in :data:`SOLVERS`:
 
 The two fixed-step methods project onto ``z >= floor_z`` after every step.
 All of them stop by :class:`Stop`: relative edge residual within tolerance,
-an iteration budget or a deadline, and say which.
+an iteration budget or a deadline, and say which. With ``Stop.settle`` the
+residual alone is not enough: L-BFGS and the fixed-step methods then go on
+until the energy has stopped falling too (``Stop.settled``), so that loads
+such as gravity, which the residual does not see, have acted in full.
 """
 
 from __future__ import annotations
@@ -51,6 +54,16 @@ class Stop:
         1 % within this many iterations: a coarse mesh whose bending or
         repulsion keeps it above tolerance then ends instead of running
         to the time limit.
+    settle : bool
+        Also require a minimum of the energy: once the residual is within
+        tolerance, keep minimising until :meth:`settled`.
+    settle_rtol : float
+        Settled when the energy fell by less than this fraction of its size
+        (the sum of its terms' absolute values, see
+        :attr:`fabkit.embedding.energy.Energy.magnitude`) over the last
+        :attr:`settle_window` iterations.
+    settle_window : int
+        Iterations over which the energy decrease is measured.
     """
 
     edges: np.ndarray
@@ -61,6 +74,24 @@ class Stop:
     deadline: float = float("inf")
     check_every: int = 10
     plateau: int = 1000
+    settle: bool = False
+    settle_rtol: float = 1e-7
+    settle_window: int = 100
+
+    def settled(self, energies: list, magnitude: float) -> bool:
+        """Whether the energy has stopped changing (always True without ``settle``).
+
+        ``energies[k]`` is the energy after iteration k, ``magnitude`` the
+        size of the last one (sum of its terms' absolute values).
+        """
+        if not self.settle:
+            return True
+        w = self.settle_window
+        if len(energies) <= w:
+            return False
+        now, before = energies[-1], energies[-1 - w]
+        # abs: the fixed-step dynamics' energy also rises and falls while it still swings
+        return abs(before - now) <= self.settle_rtol * max(magnitude, abs(now))
 
     def residual(self, x: np.ndarray) -> tuple[float, float]:
         return rms_max(relative_residual(x, self.edges, self.rest))
@@ -161,7 +192,7 @@ def lbfgs_scipy(
     return SolveResult(x, state["it"], reason, rms, mx)
 
 
-def _two_loop(g: np.ndarray, S: list, Y: list, gamma: float) -> np.ndarray:
+def _two_loop(g: np.ndarray, S: list, Y: list, gamma: float, h0: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     q = g.copy()
     alphas = []
     for s_, y_ in zip(reversed(S), reversed(Y)):
@@ -169,7 +200,10 @@ def _two_loop(g: np.ndarray, S: list, Y: list, gamma: float) -> np.ndarray:
         a = rho * dot(s_, q)
         alphas.append((a, rho))
         q -= a * y_
-    q *= gamma
+    if h0 is None:
+        q *= gamma
+    else:
+        q = h0(q)
     for (s_, y_), (a, rho) in zip(zip(S, Y), reversed(alphas)):
         b = rho * dot(y_, q)
         q += (a - b) * s_
@@ -186,6 +220,7 @@ def lbfgs(
     report: Report = _noreport,
     memory: int = 10,
     max_step: float | None = None,
+    precondition: bool = False,
 ) -> SolveResult:
     """Limited-memory BFGS over the free vertices, with a backtracking (Armijo) line search.
 
@@ -206,11 +241,14 @@ def lbfgs(
         Number of correction pairs kept.
     max_step : float or None, hyperbolic units
         Largest move of any vertex in one step (default: the median rest length of the stop's edges).
+    precondition : bool
+        Start each step's inverse Hessian from the springs' Laplacian
+        (:func:`spring_laplacian_solver`) instead of a multiple of the identity.
     """
     x = np.array(x0, dtype=np.float64, copy=True)
     free = np.asarray(free, dtype=np.int64)
     ok, rms, mx = stop.converged(x)
-    if ok or len(free) == 0:
+    if len(free) == 0 or (ok and not stop.settle):
         return SolveResult(x, 0, "converged" if ok else "nothing_free", rms, mx)
     cap = float(max_step) if max_step is not None else (float(np.median(stop.rest)) if len(stop.rest) else 1.0)
 
@@ -230,16 +268,22 @@ def lbfgs(
     S: list[np.ndarray] = []
     Y: list[np.ndarray] = []
     gamma = 1.0 / lipschitz_estimate(energy, len(x))
+    h0 = spring_laplacian_solver(energy, len(x), free) if precondition else None
     reason = "max_iterations"
     it = 0
     fails = 0
     best, best_it = rms, 0
+    energies = [f]
     while it < stop.max_iterations:
-        d = -_two_loop(g, S, Y, gamma)
+        d = -_two_loop(g, S, Y, gamma, h0)
         slope = dot(g, d)
         if not slope < 0:
             S.clear(), Y.clear()
-            d, slope = -gamma * g, -gamma * dot(g, g)
+            if h0 is None:
+                d, slope = -gamma * g, -gamma * dot(g, g)
+            else:
+                d = -h0(g)
+                slope = dot(g, d)
         biggest = float(np.max(np.abs(d)))
         t = min(1.0, cap / biggest) if biggest > 0 else 1.0
         accepted = False
@@ -268,9 +312,10 @@ def lbfgs(
             gamma = sy / dot(y_, y_)
         v, f, g = v_new, f_new, g_new
         it += 1
+        energies.append(f)
         ok, rms, mx = stop.converged(x)
         report(it, f, rms, mx)
-        if ok:
+        if ok and stop.settled(energies, energy.magnitude):
             reason = "converged"
             break
         if time.monotonic() > stop.deadline:
@@ -278,12 +323,73 @@ def lbfgs(
             break
         if rms < 0.99 * best:
             best, best_it = rms, it
-        elif it - best_it >= stop.plateau:
+        if not ok and (stop.settled(energies, energy.magnitude) if stop.settle else it - best_it >= stop.plateau):
+            # out of tolerance at a minimum of the energy (settling), or where the residual no longer falls
             reason = "stalled"
             break
     x[free] = v.reshape(-1, 3)
     ok, rms, mx = stop.converged(x)
-    return SolveResult(x, it, "converged" if ok else reason, rms, mx)
+    if ok and reason == "stalled":
+        # the line search cannot lower the energy any more: a minimum to rounding, within tolerance
+        reason = "converged"
+    if ok and not stop.settle:
+        reason = "converged"
+    return SolveResult(x, it, reason, rms, mx)
+
+
+def spring_laplacian_solver(energy: Energy, n: int, free: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """``q -> L^-1 q`` for the springs' stiffness Laplacian on the free vertices (the others held).
+
+    ``L = sum_s k_s (e_i - e_j)(e_i - e_j)^T`` is the springs' Hessian where
+    they are stretched along their directions, the same for x, y and z (the
+    initial Hessian of Liu, Bouaziz and Kavan's quasi-Newton method for
+    real-time simulation, 2017). As L-BFGS's initial inverse Hessian it makes
+    long, smooth moves of the whole surface (a sheet swinging down under
+    gravity) as cheap as local ones, where the scalar ``gamma`` needs
+    thousands of iterations. A diagonal of 1e-6 of the mean keeps L
+    invertible when nothing is held.
+
+    Parameters
+    ----------
+    energy : Energy
+        Its :class:`~fabkit.embedding.energy.Springs` terms make L.
+    n : int
+    free : (f,) int64
+
+    Returns
+    -------
+    callable: (3 f,) float64 (x, y, z per free vertex) -> (3 f,) float64
+    """
+    from scipy.sparse import coo_matrix, identity
+    from scipy.sparse.linalg import splu
+
+    from fabkit.embedding.energy import Springs
+
+    f = len(free)
+    where = np.full(n, -1, dtype=np.int64)
+    where[free] = np.arange(f)
+    rows, cols, vals = [], [], []
+    for term in energy.terms:
+        if not isinstance(term, Springs):
+            continue
+        a, b, k = where[term.i], where[term.j], term.stiffness
+        for u, w in ((a, b), (b, a)):
+            on = u >= 0
+            rows.append(u[on]), cols.append(u[on]), vals.append(k[on])
+            both = on & (w >= 0)
+            rows.append(u[both]), cols.append(w[both]), vals.append(-k[both])
+    if rows:
+        L = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(f, f)).tocsc()
+    else:
+        L = coo_matrix((f, f)).tocsc()
+    diag = L.diagonal()
+    L = (L + identity(f, format="csc") * (1e-6 * float(diag.mean()) if f and diag.mean() > 0 else 1.0)).tocsc()
+    lu = splu(L, permc_spec="COLAMD")
+
+    def solve(q: np.ndarray) -> np.ndarray:
+        return lu.solve(np.ascontiguousarray(q.reshape(f, 3))).ravel()
+
+    return solve
 
 
 def lipschitz_estimate(energy: Energy, n: int) -> float:
@@ -306,10 +412,12 @@ def _fixed_step(energy, x0, free, stop, floor_z, report, step, momentum) -> Solv
     reason = "max_iterations"
     it = 0
     ok, rms, mx = stop.converged(x)
-    if ok:
+    if ok and not stop.settle:
         return SolveResult(x, 0, "converged", rms, mx)
+    energies: list[float] = []
     while it < stop.max_iterations:
         e, g = energy.value_grad(x)
+        energies.append(e)
         v = momentum * v - eta * g[free]
         x[free] += v
         if floor_z is not None:
@@ -322,7 +430,7 @@ def _fixed_step(energy, x0, free, stop, floor_z, report, step, momentum) -> Solv
         if it % stop.check_every == 0:
             ok, rms, mx = stop.converged(x)
             report(it, e, rms, mx)
-            if ok:
+            if ok and stop.settled(energies, energy.magnitude):
                 reason = "converged"
                 break
             if not np.isfinite(rms):
@@ -332,7 +440,7 @@ def _fixed_step(energy, x0, free, stop, floor_z, report, step, momentum) -> Solv
                 reason = "time_limit"
                 break
     ok, rms, mx = stop.converged(x)
-    return SolveResult(x, it, "converged" if ok else reason, rms, mx)
+    return SolveResult(x, it, "converged" if ok and (reason == "converged" or not stop.settle) else reason, rms, mx)
 
 
 def gradient_descent(energy, x0, free, stop, *, floor_z=None, report: Report = _noreport, step: float | None = None) -> SolveResult:

@@ -24,7 +24,7 @@ from pydantic import Field
 
 from fabkit.stages._section import SectionModel
 
-VERSION = 3
+VERSION = 4
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
@@ -72,6 +72,12 @@ class Section(SectionModel):
     )
     ring_width: float = Field(default=0.1, gt=0, description="growth schedule: width of each ring added, hyperbolic units")
     window: float = Field(default=0.6, gt=0, description="growth schedule: width of the band relaxed after each ring, hyperbolic units")
+    settle: Literal["auto", "on", "off"] = Field(
+        default="auto",
+        description="on: once the edge lengths meet the tolerance, keep minimising until the energy falls by less than 1e-7 "
+        "of its size in 100 iterations, so that gravity and a floor, which the lengths do not show, have acted in full; "
+        "auto: on when gravity or a floor acts; off: stop at the tolerance",
+    )
 
 
 def params(recipe) -> dict:
@@ -125,6 +131,7 @@ def options_from_params(p: dict):
         schedule=p["schedule"],
         ring_width=float(p["ring_width"]),
         window=float(p["window"]),
+        settle=p["settle"],
     )
 
 
