@@ -1,6 +1,6 @@
 # Coral: a radius-3 disk hung under gravity from its centre, then turned to reach upward, on a pedestal
 name: coral
 surface: {kind: disk, radius: 3, edge_length: 0.1}
-embed:   {seed: 0, gravity: 0.02, pins: [centre]}
+embed:   {seed: 0, gravity: 0.0015, pins: [centre]}
 thicken: {size_mm: 110, thickness_mm: 1.6}
 support: {base: pedestal, orient: [180, 0, 0]}
