@@ -121,7 +121,7 @@ def needle_faces(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.n
     return np.flatnonzero(double_area <= tol_mm * longest)
 
 
-def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) -> int:
+def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray, tol_mm: float = 0.0) -> int:
     """Flip each needle's longest edge, in place (faces and vertices); returns the number of flips.
 
     A needle ``(a, b, c)`` with ``c`` within a hair of its longest edge
@@ -137,6 +137,9 @@ def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) 
     order = np.argsort(key)
     keys, owner = key[order], np.tile(np.arange(len(faces)), 3)[order]
     undirected = set((np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])).tolist())
+    flat = faces.ravel()
+    incident = np.argsort(flat, kind="stable") // 3  # faces round each vertex, grouped by vertex
+    start = np.searchsorted(flat[np.argsort(flat, kind="stable")], np.arange(n + 1))
     touched: set[int] = set()
     flips = 0
     for f in needles.tolist():
@@ -156,10 +159,14 @@ def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray) 
         if len(d) != 1 or min(c, d[0]) * n + max(c, d[0]) in undirected:
             continue
         d = d[0]
-        ab = vertices[b] - vertices[a]
-        vertices[c] = vertices[a] + np.clip((vertices[c] - vertices[a]) @ ab / (ab @ ab), 0.0, 1.0) * ab
         faces[f] = (c, a, d)
         faces[g] = (d, b, c)
+        ab = vertices[b] - vertices[a]
+        before = vertices[c].copy()
+        vertices[c] = vertices[a] + np.clip((vertices[c] - vertices[a]) @ ab / (ab @ ab), 0.0, 1.0) * ab
+        around = np.concatenate([incident[start[c] : start[c + 1]], [f, g]])
+        if len(needle_faces(vertices, faces[around], tol_mm)):
+            vertices[c] = before  # the move would thin another face round c: flip only
         undirected.add(min(c, d) * n + max(c, d))
         touched.update((f, g))
         flips += 1
@@ -193,7 +200,7 @@ def repair_slivers(
         V, F, k = collapse_tiny_edges(V, F, tol_mm)
         kept = kept[k]
         needles = needle_faces(V, F, tol_mm)
-        if not len(needles) or not _flip_needles(F, V, needles):
+        if not len(needles) or not _flip_needles(F, V, needles, tol_mm):
             break
     if len(F) == len(faces) and np.array_equal(F, faces):
         return vertices, faces, np.arange(len(faces))
