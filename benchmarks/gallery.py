@@ -130,8 +130,9 @@ def main(argv=None) -> int:
         line = row(r.stem, prints, stage_seconds(r, cache))
         print(line, flush=True)
         rows.append(line)
-    if not args.names:
-        write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}.")
+    if not args.table_only:
+        which = "" if not args.names else f" (this run built {len(rows)} of {len(sorted((ROOT / 'recipes').glob('*.yaml')))} recipes)"
+        write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
     return 0
 
 
