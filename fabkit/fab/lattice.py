@@ -100,10 +100,9 @@ def lattice_solid(
         union fails manifold3d's or the self-intersection check.
     """
     from fabkit.errors import StageFailed
-    from fabkit.fab.intersect import intersecting_pairs
     from fabkit.fab.scale import extents
     from fabkit.fab.scale import scale_mm as _scale_mm
-    from fabkit.fab.solidify import inspect_solid, mesh_area, mesh_volume
+    from fabkit.fab.solidify import mesh_area, mesh_volume, solid_problems
     from fabkit.fab.sweep import ring_points, tube, union_labelled
     from fabkit.fab.thicken_geometry import face_normals, vertex_normals
     from fabkit.fab.tile_edges import chains, tile_edges
@@ -138,21 +137,9 @@ def lattice_solid(
         parts.append(tube(pts, nrm, section, scale, closed=closed))
     Vs, Fs, labels, status = union_labelled(None, None, None, parts, 0)
     expected_genus = n_segments - n_joints + 1
-    problems = []
-    if status != "NoError":
-        problems.append(f"manifold3d status {status}")
-    else:
-        report = inspect_solid(Vs, Fs, self_intersections=False)
-        if report.bodies != 1:
-            problems.append(f"{report.bodies} bodies, expected 1")
-        if report.genus != expected_genus:
-            problems.append(
-                f"genus {report.genus}, expected {expected_genus} (one hole per cycle of the tile graph): "
-                "struts far apart on the surface touch"
-            )
-        crossing = len(intersecting_pairs(Vs, Fs))
-        if crossing:
-            problems.append(f"{crossing} self-intersecting face pairs")
+    problems = solid_problems(
+        Vs, Fs, status, expected_genus, " (one hole per cycle of the tile graph): struts far apart on the surface touch"
+    )
     if problems:
         raise StageFailed(
             "the lattice is not printable: " + "; ".join(problems),

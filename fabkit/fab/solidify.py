@@ -108,6 +108,28 @@ def inspect_solid(vertices: np.ndarray, faces: np.ndarray, *, self_intersections
     return SolidReport(status, bodies, int(m.genus()), float(m.volume()), float(m.surface_area()), pairs)
 
 
+def solid_problems(vertices: np.ndarray, faces: np.ndarray, status: str, genus: int, genus_why: str) -> list[str]:
+    """What keeps a union from being one clean body: manifold3d's status, bodies, genus, crossing faces.
+
+    ``status`` is the union's manifold3d status name; ``genus`` the genus the
+    body should have and ``genus_why`` what a wrong one means. Empty when fine.
+    """
+    from fabkit.fab.intersect import intersecting_pairs
+
+    if status != "NoError":
+        return [f"manifold3d status {status}"]
+    problems = []
+    report = inspect_solid(vertices, faces, self_intersections=False)
+    if report.bodies != 1:
+        problems.append(f"{report.bodies} bodies, expected 1")
+    if report.genus != genus:
+        problems.append(f"genus {report.genus}, expected {genus}{genus_why}")
+    crossing = len(intersecting_pairs(vertices, faces))
+    if crossing:
+        problems.append(f"{crossing} self-intersecting face pairs")
+    return problems
+
+
 def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Signed volume of a closed mesh, mm^3 (positive when outward), in float64."""
     T = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]

@@ -163,8 +163,7 @@ def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, wi
     """The wall (Vs, Fs, labels) with ridges along the tile boundaries, verified; and the emboss figures."""
     from fabkit.errors import StageFailed
     from fabkit.fab.emboss import emboss_wall, shell_sheets
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.solidify import inspect_solid, mesh_volume
+    from fabkit.fab.solidify import mesh_volume, solid_problems
     from fabkit.fab.thicken_geometry import directed_boundary
     from fabkit.fab.tile_edges import tile_edges
 
@@ -185,18 +184,7 @@ def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, wi
         ridge_label=ridge_label,
         progress=progress,
     )
-    problems = []
-    if status != "NoError":
-        problems.append(f"manifold3d status {status}")
-    else:
-        report = inspect_solid(V2, F2, self_intersections=False)
-        if report.bodies != 1:
-            problems.append(f"{report.bodies} bodies, expected 1")
-        if report.genus != genus:
-            problems.append(f"genus {report.genus}, expected {genus}: ridges meet across a gap")
-        crossing = len(intersecting_pairs(V2, F2))
-        if crossing:
-            problems.append(f"{crossing} self-intersecting face pairs")
+    problems = solid_problems(V2, F2, status, genus, ": ridges meet across a gap")
     if problems:
         raise StageFailed(
             "the embossed solid is not printable: " + "; ".join(problems),
