@@ -108,6 +108,20 @@ def test_pushed_vertex_through_sphere():
     assert np.any(np.isin(s.faces[faces], top).any(axis=1))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_pairs_involving_marked_faces_are_the_full_answer_restricted(seed):
+    rng = np.random.default_rng(seed)
+    n = 80
+    T = rng.uniform(0, 1, (n, 1, 3)) + rng.normal(0, 0.12, (n, 3, 3))
+    V, F = T.reshape(-1, 3), np.arange(3 * n).reshape(n, 3)
+    full = intersecting_pairs(V, F)
+    mark = rng.random(n) < 0.2
+    got = intersecting_pairs(V, F, involving=mark)
+    expected = full[mark[full[:, 0]] | mark[full[:, 1]]]
+    assert len(expected) > 0 and len(expected) < len(full)
+    np.testing.assert_array_equal(got, expected)
+
+
 def _segment_hits_triangle(p, q, tri):
     """Reference: does segment pq cross triangle tri (Moller-Trumbore)?"""
     d = q - p

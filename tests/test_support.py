@@ -400,7 +400,7 @@ def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
 
 
 def test_repair_slivers_flips_a_needle():
-    from fabkit.fab.support_mesh import is_manifold, needle_faces, repair_slivers
+    from fabkit.fab.support_mesh import _repair_rounds, is_manifold, needle_faces, repair_slivers
 
     V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
     # face (1, 2, 3) split at p, a micrometre off its edge 1-2: (1, 2, p) is a needle
@@ -415,6 +415,41 @@ def test_repair_slivers_flips_a_needle():
     np.testing.assert_array_equal(np.sort(kept), np.arange(6))
     vol = lambda V, F: np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum() / 6
     assert vol(Vr, Fr) == pytest.approx(1000 / 6, rel=1e-5)  # the tetrahedron, moved by a micrometre at most
+    # the vertices round a place the repair must leave alone are not touched
+    Vf, Ff, _ = _repair_rounds(V5, F5, 1e-3, 4, frozen=np.array([False, False, False, False, True]))
+    np.testing.assert_array_equal(Ff, F5)
+    np.testing.assert_array_equal(Vf, V5)
+
+
+def test_crossings_made_counts_only_what_a_repair_changed():
+    """A face the repair moved through another is found; a crossing already there is not."""
+    from fabkit.fab.support_mesh import crossings_made
+
+    # two separate squares 1 apart in z, and a triangle already piercing the lower one
+    sq = np.array([[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0]], float)
+    V = np.vstack([sq, sq + [0, 0, 1], [[8, 1, -1], [9, 1, 1], [8, 2, 1]], sq + [6, 0, 0]])
+    F = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7], [8, 9, 10], [11, 12, 13], [11, 13, 14]])
+    kept = np.arange(len(F))
+    assert len(crossings_made(V, F, V.copy(), F.copy(), kept)) == 0  # nothing changed, nothing counted
+    moved = V.copy()
+    moved[6] = (3, 3, -1)  # a corner of the upper square pushed through the lower one
+    pairs = crossings_made(V, F, moved, F.copy(), kept)
+    assert len(pairs) > 0 and set(pairs.ravel()) & {2, 3} and set(pairs.ravel()) & {0, 1}
+    assert not set(pairs.ravel()) & {4, 5, 6}  # the old crossing of the triangle is not the repair's
+
+
+def test_union_problem_names_thin_faces_and_float32_twins():
+    from fabkit.fab.support import _union_problem
+
+    V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    assert _union_problem(V, F) is None
+    needle = np.vstack([V, [[5, 5, 1e-6], [20, 0, 0]]])
+    msg = _union_problem(needle, np.vstack([F, [[1, 2, 4]]]))
+    assert msg is not None and "thinner than" in msg
+    twins = np.vstack([V, V[1] + [1e-9, 0, 0]])  # the same point once stored as float32
+    msg = _union_problem(twins, F)
+    assert msg is not None and "float32" in msg
 
 
 @pytest.mark.slow

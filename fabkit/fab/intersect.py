@@ -309,7 +309,9 @@ def _scale_eps(V: np.ndarray) -> float:
     return 8.0 * np.finfo(np.float64).eps * float(np.abs(V).max())
 
 
-def intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, return_points: bool = False):
+def intersecting_pairs(
+    vertices: np.ndarray, faces: np.ndarray, *, return_points: bool = False, involving: np.ndarray | None = None
+):
     """Every pair of faces that intersect, beyond what they share as neighbours.
 
     Parameters
@@ -319,6 +321,9 @@ def intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, return_points
     faces : (m, 3) int64
     return_points : bool
         Also return one point of each intersection.
+    involving : (m,) bool, optional
+        Only the pairs with at least one face marked here (to check the
+        faces a repair changed against the whole mesh).
 
     Returns
     -------
@@ -332,6 +337,9 @@ def intersecting_pairs(vertices: np.ndarray, faces: np.ndarray, *, return_points
     V = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
     F = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
     C = candidate_pairs(V, F)
+    if involving is not None:
+        mark = np.asarray(involving, dtype=bool)
+        C = C[mark[C[:, 0]] | mark[C[:, 1]]]
     eps = _scale_eps(V)
     size = _face_size(V, F)
     hits, pts = [], []

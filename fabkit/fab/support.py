@@ -41,7 +41,7 @@ from fabkit.fab.orient import (
     rotation_from_euler_deg,
 )
 from fabkit.fab.struts import StrutOptions, strut_solid, support_points
-from fabkit.fab.support_mesh import float32_collisions, repair_slivers, to_manifold
+from fabkit.fab.support_mesh import float32_collisions, needle_faces, repair_slivers, to_manifold
 from fabkit.mesh import Solid
 
 #: Edges shorter than this (mm) are collapsed after the union.
@@ -334,6 +334,29 @@ def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap
     return _fill_pockets(united.simplify(CLEAN_MM))
 
 
+def _union_problem(vertices: np.ndarray, faces: np.ndarray) -> str | None:
+    """What would make the repaired union fail the STL checks, or None.
+
+    Vertices that coincide in float32 weld in an STL reader and make edges
+    non-manifold; a face thinner than ``TOL.weld_mm`` is what the validate
+    stage counts as zero-area. Another union, with the struts' polygons
+    turned, meets the model at other points.
+    """
+    clash = float32_collisions(vertices)
+    if len(clash):
+        return (
+            f"{len(clash)} vertices of the result coincide in float32 (as an STL stores them), "
+            f"e.g. at {np.round(vertices[clash[0]], 3).tolist()} mm; the STL would not be manifold"
+        )
+    thin = needle_faces(vertices, faces, TOL.weld_mm)
+    if len(thin):
+        return (
+            f"{len(thin)} faces thinner than {TOL.weld_mm:g} mm remain where struts meet the model, "
+            f"e.g. at {np.round(vertices[faces[thin[0]]].mean(axis=0), 3).tolist()} mm"
+        )
+    return None
+
+
 def _fill_pockets(united):
     """The union without the air pockets a strut can seal against the model, if they are all tiny.
 
@@ -467,13 +490,12 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
         Fout = np.asarray(out.tri_verts, np.int64).copy()
         Vout, Fout, kept = repair_slivers(Vout, Fout, SLIVER_MM)
-        clash = float32_collisions(Vout)
-        if not len(clash):
+        problem = _union_problem(Vout, Fout)
+        if problem is None:
             break
     else:
         raise StageFailed(
-            f"support: {len(clash)} vertices of the result coincide in float32 (as an STL stores them), "
-            f"e.g. at {np.round(Vout[clash[0]], 3).tolist()} mm; the STL would not be manifold",
+            f"support: {problem}, after {UNION_ATTEMPTS} unions with the struts turned",
             hint="support.spacing_mm or support.orient (struts meeting the model differently)",
         )
     bodies = len(united.decompose())

@@ -70,7 +70,7 @@ def float32_collisions(vertices: np.ndarray) -> np.ndarray:
 
 
 def collapse_tiny_edges(
-    vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TINY_EDGE_MM
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TINY_EDGE_MM, frozen: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Merge the ends of edges shorter than ``tol_mm`` and drop the faces that collapse.
 
@@ -83,6 +83,8 @@ def collapse_tiny_edges(
     ----------
     vertices : (n, 3) float64, mm
     faces : (m, 3) int64
+    frozen : (n,) bool, optional
+        Vertices to leave where they are: edges ending at one are kept.
 
     Returns
     -------
@@ -96,6 +98,8 @@ def collapse_tiny_edges(
 
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     short = e[np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1) < tol_mm]
+    if frozen is not None:
+        short = short[~(frozen[short[:, 0]] | frozen[short[:, 1]])]
     if not len(short):
         return vertices, faces, np.arange(len(faces))
     n = len(vertices)
@@ -121,7 +125,9 @@ def needle_faces(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.n
     return np.flatnonzero(double_area <= tol_mm * longest)
 
 
-def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray, tol_mm: float = 0.0) -> int:
+def _flip_needles(
+    faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray, tol_mm: float = 0.0, frozen: np.ndarray | None = None
+) -> int:
     """Flip each needle's longest edge, in place (faces and vertices); returns the number of flips.
 
     A needle ``(a, b, c)`` with ``c`` within a hair of its longest edge
@@ -159,6 +165,8 @@ def _flip_needles(faces: np.ndarray, vertices: np.ndarray, needles: np.ndarray, 
         if len(d) != 1 or min(c, d[0]) * n + max(c, d[0]) in undirected:
             continue
         d = d[0]
+        if frozen is not None and frozen[[a, b, c, d]].any():
+            continue
         faces[f] = (c, a, d)
         faces[g] = (d, b, c)
         ab = vertices[b] - vertices[a]
@@ -180,8 +188,12 @@ def repair_slivers(
 
     Short edges are collapsed (:func:`collapse_tiny_edges`), needles have
     their longest edge flipped; a few rounds, as one fix can expose another.
-    When the result is not a valid manifold, or not free of float32
-    coincidences, the input is returned unchanged.
+    Where a face the repair changed crosses another (a flip among nearly
+    collinear vertices can fold a face through its neighbours), the repair
+    is done again leaving the vertices round that place alone, up to
+    :data:`ROLLBACKS` times. When the result is not a valid manifold, not
+    free of float32 coincidences, or still crosses itself where it changed,
+    the input is returned unchanged.
 
     Parameters
     ----------
@@ -195,15 +207,77 @@ def repair_slivers(
         ``kept[i]`` is the input face the output face ``i`` came from
         (a flipped pair keeps its two faces' indices).
     """
+    from scipy.spatial import cKDTree
+
+    unchanged = vertices, faces, np.arange(len(faces))
+    keep_out = np.zeros((0, 3))
+    reach = 0.0
+    for _ in range(ROLLBACKS + 1):
+        frozen = None
+        if len(keep_out):
+            near, _ = cKDTree(keep_out).query(vertices, distance_upper_bound=reach)
+            frozen = np.isfinite(near)
+        V, F, kept = _repair_rounds(vertices, faces, tol_mm, rounds, frozen)
+        if len(F) == len(faces) and np.array_equal(F, faces) and np.array_equal(V, vertices):
+            return unchanged
+        if not is_manifold(V, F) or len(float32_collisions(V)):
+            return unchanged
+        bad = np.unique(crossings_made(vertices, faces, V, F, kept).ravel())
+        if not len(bad):
+            return V, F, kept
+        # undo the repair round the faces it folded through others, and try again
+        T = V[F[bad]]
+        keep_out = np.concatenate([keep_out, T.reshape(-1, 3)])
+        reach = max(reach, float(np.linalg.norm(T - np.roll(T, -1, axis=1), axis=2).max()))
+    return unchanged
+
+
+#: How many times :func:`repair_slivers` leaves out the places where its
+#: repair folded a face through another before it gives up.
+ROLLBACKS = 3
+
+
+def _repair_rounds(vertices, faces, tol_mm: float, rounds: int, frozen: np.ndarray | None):
     V, F, kept = np.array(vertices, dtype=np.float64), faces.copy(), np.arange(len(faces))
     for _ in range(rounds):
-        V, F, k = collapse_tiny_edges(V, F, tol_mm)
+        before = F
+        V, F, k = collapse_tiny_edges(V, F, tol_mm, frozen)
+        if frozen is not None:
+            frozen = _carry(frozen, before[k], F, len(V))
         kept = kept[k]
         needles = needle_faces(V, F, tol_mm)
-        if not len(needles) or not _flip_needles(F, V, needles, tol_mm):
+        if not len(needles) or not _flip_needles(F, V, needles, tol_mm, frozen):
             break
-    if len(F) == len(faces) and np.array_equal(F, faces):
-        return vertices, faces, np.arange(len(faces))
-    if not is_manifold(V, F) or len(float32_collisions(V)):
-        return vertices, faces, np.arange(len(faces))
     return V, F, kept
+
+
+def _carry(frozen: np.ndarray, old_faces: np.ndarray, new_faces: np.ndarray, n_new: int) -> np.ndarray:
+    """The frozen mask after a collapse: a new vertex is frozen when a frozen old vertex maps to it.
+
+    Frozen vertices are never merged, so each corner of a kept face maps one to one.
+    """
+    out = np.zeros(n_new, dtype=bool)
+    out[new_faces.ravel()] = frozen[old_faces.ravel()]
+    return out
+
+
+def crossings_made(
+    vertices: np.ndarray, faces: np.ndarray, new_vertices: np.ndarray, new_faces: np.ndarray, kept: np.ndarray
+) -> np.ndarray:
+    """Crossing face pairs of the repaired mesh that involve a face the repair changed.
+
+    A face is unchanged when its corners are where the corners of the input
+    face it came from (``kept``) were; only pairs with a changed face are
+    tested, so crossings already in the input are not counted.
+
+    Returns
+    -------
+    (p, 2) int64
+        Face indices in ``new_faces``.
+    """
+    from fabkit.fab.intersect import intersecting_pairs
+
+    changed = ~(new_vertices[new_faces] == vertices[faces[kept]]).all(axis=(1, 2))
+    if not changed.any():
+        return np.zeros((0, 2), dtype=np.int64)
+    return intersecting_pairs(new_vertices, new_faces, involving=changed)

@@ -17,7 +17,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 6
+VERSION = 7
 
 
 class Section(SectionModel):
