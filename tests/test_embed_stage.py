@@ -17,7 +17,13 @@ from fabkit.surfaces import disk, generate
 
 
 def _recipe(**thicken):
-    return SimpleNamespace(embed=stage.Section(), thicken=SimpleNamespace(**{"size_mm": None, "scale_mm": None, "thickness_mm": 1.6, **thicken}))
+    from fabkit.stages import thicken as thicken_stage
+
+    return SimpleNamespace(
+        embed=stage.Section(),
+        surface=SimpleNamespace(kind="disk"),
+        thicken=thicken_stage.Section(**{"size_mm": None, "scale_mm": None, "thickness_mm": 1.6, **thicken}),
+    )
 
 
 def test_section_defaults_and_strictness():
@@ -41,6 +47,22 @@ def test_params_carry_the_print_but_not_the_wall_thickness():
     assert p16["gap_mm_effective"] == 2.4 and p16["size_mm"] == 120.0 and p16["scale_mm"] is None
     p30 = stage.params(_recipe(thickness_mm=3.0))
     assert p30["gap_mm_effective"] == pytest.approx(3.4)
+
+
+def test_gap_makes_room_for_ridges_and_struts():
+    """The repulsion's gap is the wall across the surface plus the clearance: ridges on facing walls can meet."""
+    from fabkit.recipe import load_recipe
+
+    def gap(**thicken):
+        data = {"name": "t", "surface": {"kind": "tiling", "pattern": "soccer", "depth": 2}, "thicken": thicken}
+        return stage.params(load_recipe(None, data=data))["gap_mm_effective"]
+
+    assert gap(thickness_mm=1.6) == pytest.approx(1.6 + 2 * 0.8 + 0.4)  # tilings are embossed on both faces
+    assert gap(thickness_mm=1.6, emboss_sides="outer") == pytest.approx(1.6 + 0.8 + 0.4)
+    assert gap(thickness_mm=1.6, emboss=False) == 2.4  # 1.6 + 0.4 fits in gap_mm
+    assert gap(mode="lattice", strut_mm=3.0) == pytest.approx(3.4)
+    plain = {"name": "d", "surface": {"kind": "disk", "radius": 1}, "thicken": {"thickness_mm": 1.6}}
+    assert stage.params(load_recipe(None, data=plain))["gap_mm_effective"] == 2.4
 
 
 class _Recorder(Progress):

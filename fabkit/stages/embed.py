@@ -6,7 +6,9 @@ gravity, pins and a floor. The default solver grows the surface ring by ring
 from its centre (or inner boundary) with L-BFGS relaxations; the paper's
 ``gradient_descent`` and ``dynamics`` are kept as choices. The repulsion keeps
 parts of the surface far apart on it at least ``gap_mm_effective`` apart in
-the print: ``max(gap_mm, thicken.thickness_mm + clearance_mm)``.
+the print: ``max(gap_mm, wall + clearance_mm)``, the wall being
+``thicken.thickness_mm`` plus the embossed ridges on each face that has
+them (``thicken.strut_mm`` in mode lattice).
 
 Pins (``pins``): a list of vertex selections, each a vertex index or one of
 ``boundary`` (every boundary vertex), ``boundary_inner`` / ``boundary_outer``
@@ -53,7 +55,7 @@ class Section(SectionModel):
     repulsion_kind: Literal["cutoff", "coulomb"] = Field(
         default="cutoff", description="cutoff: short-range, k-d tree, O(n log n); coulomb: the paper's all-pairs 1/r, O(n^2)"
     )
-    clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least thicken.thickness_mm + this")
+    clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least the wall (thicken.thickness_mm, plus embossed ridges) + this")
     gap_mm: float = Field(
         default=2.4, ge=0, description="smallest distance in the print between surface parts far apart on the surface, in mm"
     )
@@ -83,22 +85,43 @@ class Section(SectionModel):
 def params(recipe) -> dict:
     """The embed section, plus the print scale and effective gap read from ``thicken``.
 
-    ``thicken.thickness_mm`` enters only through ``gap_mm_effective``, so a
-    thicker wall that still fits in ``gap_mm`` leaves the cache key alone.
+    ``thicken`` enters only through ``gap_mm_effective``, so a thicker wall
+    that still fits in ``gap_mm`` leaves the cache key alone.
     """
     section = recipe.embed
     out = section.model_dump(mode="json")
     thicken = getattr(recipe, "thicken", None)
     size_mm = getattr(thicken, "size_mm", None)
     scale_mm = getattr(thicken, "scale_mm", None)
-    thickness_mm = getattr(thicken, "thickness_mm", None)
     out["size_mm"] = None if size_mm is None else float(size_mm)
     out["scale_mm"] = None if scale_mm is None else float(scale_mm)
     gap = float(section.gap_mm)
-    if thickness_mm is not None:
-        gap = max(gap, float(thickness_mm) + float(section.clearance_mm))
+    wall = _wall_mm(recipe)
+    if wall is not None:
+        gap = max(gap, wall + float(section.clearance_mm))
     out["gap_mm_effective"] = gap
     return out
+
+
+def _wall_mm(recipe) -> float | None:
+    """How much room, in mm, the thickened print takes across the surface: None without a thicken section.
+
+    The wall's thickness, plus the embossed ridges' height on each face
+    that carries them (two walls facing each other can meet ridge to
+    ridge); in mode lattice, the struts' diameter.
+    """
+    thicken = getattr(recipe, "thicken", None)
+    if thicken is None or getattr(thicken, "thickness_mm", None) is None:
+        return None
+    from fabkit.stages import thicken as thicken_stage
+
+    t = thicken_stage.params(recipe)
+    if t["mode"] == "lattice":
+        return float(t["strut_mm"])
+    wall = float(t["thickness_mm"])
+    if t["emboss"]:
+        wall += (2 if t["emboss_sides"] == "both" else 1) * float(t["emboss_height_mm"])
+    return wall
 
 
 def options_from_params(p: dict):
