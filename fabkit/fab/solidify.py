@@ -124,9 +124,10 @@ def solid_problems(vertices: np.ndarray, faces: np.ndarray, status: str, genus: 
         problems.append(f"{report.bodies} bodies, expected 1")
     if report.genus != genus:
         problems.append(f"genus {report.genus}, expected {genus}{genus_why}")
-    crossing = len(intersecting_pairs(vertices, faces))
-    if crossing:
-        problems.append(f"{crossing} self-intersecting face pairs")
+    pairs, points = intersecting_pairs(vertices, faces, return_points=True)
+    if len(pairs):
+        x, y, z = points[0]
+        problems.append(f"{len(pairs)} self-intersecting face pairs, the first at ({x:.1f}, {y:.1f}, {z:.1f}) mm")
     return problems
 
 
