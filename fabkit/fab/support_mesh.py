@@ -187,7 +187,8 @@ def repair_slivers(
     """Remove edges shorter than ``tol_mm`` and faces thinner than ``tol_mm``, keeping the mesh manifold.
 
     Short edges are collapsed (:func:`collapse_tiny_edges`), needles have
-    their longest edge flipped; a few rounds, as one fix can expose another.
+    their longest edge flipped; a few rounds, as one fix can expose another;
+    then the fins the collapses leave (:func:`back_to_back`) are dropped.
     Where a face the repair changed crosses another (a flip among nearly
     collinear vertices can fold a face through its neighbours), the repair
     is done again leaving the vertices round that place alone, up to
@@ -248,7 +249,26 @@ def _repair_rounds(vertices, faces, tol_mm: float, rounds: int, frozen: np.ndarr
         needles = needle_faces(V, F, tol_mm)
         if not len(needles) or not _flip_needles(F, V, needles, tol_mm, frozen):
             break
+    fin = back_to_back(F)
+    if fin.any():
+        F, kept = F[~fin], kept[~fin]
+        used = np.unique(F)
+        lut = np.full(len(V), -1, np.int64)
+        lut[used] = np.arange(len(used))
+        V, F = V[used], lut[F]
     return V, F, kept
+
+
+def back_to_back(faces: np.ndarray) -> np.ndarray:
+    """(m,) bool: faces that another face repeats with the other winding (a fin of no volume).
+
+    Collapsing the short edges of a pocket of nanometres can leave one; its
+    two faces share all their edges with each other only, so dropping both
+    leaves the rest closed.
+    """
+    key = np.sort(faces, axis=1)
+    _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return count[inverse.reshape(-1)] == 2
 
 
 def _carry(frozen: np.ndarray, old_faces: np.ndarray, new_faces: np.ndarray, n_new: int) -> np.ndarray:
@@ -264,20 +284,35 @@ def _carry(frozen: np.ndarray, old_faces: np.ndarray, new_faces: np.ndarray, n_n
 def crossings_made(
     vertices: np.ndarray, faces: np.ndarray, new_vertices: np.ndarray, new_faces: np.ndarray, kept: np.ndarray
 ) -> np.ndarray:
-    """Crossing face pairs of the repaired mesh that involve a face the repair changed.
+    """Crossing face pairs of the repaired mesh that the repair made.
 
     A face is unchanged when its corners are where the corners of the input
-    face it came from (``kept``) were; only pairs with a changed face are
-    tested, so crossings already in the input are not counted.
+    face it came from (``kept``) were. Pairs with a changed face are tested;
+    those lying where the input's changed faces already crossed (within the
+    size of the faces involved) were there before and are not counted.
 
     Returns
     -------
     (p, 2) int64
         Face indices in ``new_faces``.
     """
+    from scipy.spatial import cKDTree
+
     from fabkit.fab.intersect import intersecting_pairs
 
+    none = np.zeros((0, 2), dtype=np.int64)
     changed = ~(new_vertices[new_faces] == vertices[faces[kept]]).all(axis=(1, 2))
     if not changed.any():
-        return np.zeros((0, 2), dtype=np.int64)
-    return intersecting_pairs(new_vertices, new_faces, involving=changed)
+        return none
+    pairs, points = intersecting_pairs(new_vertices, new_faces, involving=changed, return_points=True)
+    if not len(pairs):
+        return none
+    touched = np.ones(len(faces), dtype=bool)
+    touched[kept[~changed]] = False  # input faces removed or changed by the repair
+    old, old_points = intersecting_pairs(vertices, faces, involving=touched, return_points=True)
+    if not len(old):
+        return pairs
+    T = new_vertices[new_faces[pairs]]  # (p, 2, 3, 3)
+    size = np.linalg.norm(T - np.roll(T, -1, axis=2), axis=3).max(axis=(1, 2))
+    near, _ = cKDTree(old_points).query(points)
+    return pairs[near > size]

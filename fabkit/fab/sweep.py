@@ -219,7 +219,7 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
     """
     from manifold3d import Manifold, Mesh64, OpType
 
-    from fabkit.fab.support_mesh import repair_slivers
+    from fabkit.fab.support_mesh import back_to_back, repair_slivers
 
     for p in parts:
         if p.status().name != "NoError":
@@ -257,21 +257,9 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         face_id = np.asarray(mesh.face_id, np.int64)
         out[mine] = np.asarray(labels, np.int32)[face_id[mine]]
     V, Fo, kept = repair_slivers(V, Fo, REPAIR_MM, rounds=SLIVER_ROUNDS)
-    keep = ~_back_to_back(Fo)
+    keep = ~back_to_back(Fo)  # the repair drops fins, but returns its input unchanged when it fails
     Fo = Fo[keep]
     used = np.unique(Fo)
     lut = np.full(len(V), -1, np.int64)
     lut[used] = np.arange(len(used))
     return V[used], lut[Fo], out[kept][keep], status
-
-
-def _back_to_back(faces: np.ndarray) -> np.ndarray:
-    """(m,) bool: faces that another face repeats with the other winding (a fin of no volume).
-
-    Collapsing the short edges of a pocket of nanometres can leave one; its
-    two faces share all their edges with each other only, so dropping both
-    leaves the rest closed.
-    """
-    key = np.sort(faces, axis=1)
-    _, inverse, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return count[inverse.reshape(-1)] == 2
