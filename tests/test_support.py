@@ -587,3 +587,25 @@ def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
     g = coo_matrix((np.ones(2 * len(fb)), (np.r_[fb[:, 0], fb[:, 1]], np.r_[fb[:, 1], fb[:, 2]])), shape=(len(V), len(V)))
     n, lab = connected_components(g, directed=False)
     assert len(set(lab[on])) == 2
+
+
+def test_two_level_dips_apart_each_get_a_strut():
+    """Two troughs at one height 1.5 mm apart (the dips of a ridge) are two islands: each gets a strut."""
+    trimesh = pytest.importorskip("trimesh")
+    from fabkit.fab.struts import support_points
+
+    box = trimesh.creation.box(extents=(10.0, 10.0, 4.0)).subdivide().subdivide().subdivide().subdivide()  # 0.625 mm grid
+    V = np.array(box.vertices) + (0.0, 0.0, 20.0)
+    bottom = np.flatnonzero(np.isclose(V[:, 2], 18.0) & (np.abs(V[:, 0]) < 5) & (np.abs(V[:, 1]) < 1))
+    a = bottom[np.argmin(np.abs(V[bottom, 0] + 0.0) + np.abs(V[bottom, 1]))]
+    b = bottom[np.argmin(np.abs(V[bottom, 0] - 1.25) + np.abs(V[bottom, 1]))]
+    assert 1.0 < np.linalg.norm(V[a] - V[b]) < 2.0  # closer than half a strut spacing (2 mm), not neighbours
+    V[[a, b], 2] -= 0.5
+    sp = support_points(V, np.array(box.faces), StrutOptions(), rest_z_mm=None)
+    held = sp.points[sp.kinds == 1]
+    for v in (a, b):
+        assert np.min(np.linalg.norm(held - V[v], axis=1)) < 1e-9
+    # a flat ceiling's level vertices are one trough: one strut for the whole bottom, not one per vertex
+    flat = np.array(box.vertices) + (0.0, 0.0, 20.0)
+    sp = support_points(flat, np.array(box.faces), StrutOptions(), rest_z_mm=None)
+    assert (sp.kinds == 1).sum() <= 1

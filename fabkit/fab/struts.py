@@ -92,6 +92,27 @@ def _local_minima(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, 
     return np.flatnonzero((z <= neigh_min) & (vn_z < 0))
 
 
+def _troughs(vertices: np.ndarray, faces: np.ndarray, minima: np.ndarray, level: float) -> np.ndarray:
+    """(k,) int: which trough each of the ``minima`` (vertex indices) lies in.
+
+    Minima joined by a mesh edge whose ends differ in height by at most
+    ``level`` are one trough.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if len(minima) == 0:
+        return np.zeros(0, dtype=np.int64)
+    local = np.full(len(vertices), -1, np.int64)
+    local[minima] = np.arange(len(minima))
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = e[(local[e[:, 0]] >= 0) & (local[e[:, 1]] >= 0)]
+    e = e[np.abs(vertices[e[:, 0], 2] - vertices[e[:, 1], 2]) <= level]
+    k = len(minima)
+    graph = coo_matrix((np.ones(len(e)), (local[e[:, 0]], local[e[:, 1]])), shape=(k, k))
+    return connected_components(graph, directed=False)[1]
+
+
 def _area_samples(
     vertices: np.ndarray, faces: np.ndarray, area: np.ndarray, spacing_mm: float, max_samples: int = 400_000
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -188,19 +209,32 @@ def support_points(
     if exclude is not None and len(minima):
         minima = minima[~np.asarray(exclude(V[minima]), dtype=bool)]
     # Every trough's lowest point starts an island of its own and gets a
-    # strut, unless a strut already holds that level within half a spacing
-    # (the edge of a flat ceiling, a level pair of vertices).
+    # strut, unless an overhang sample already holds that level within half
+    # a spacing (the edge of a flat ceiling). Level minima joined by mesh
+    # edges are one trough (a flat ceiling, a level pair of vertices) and get
+    # one strut; level minima apart are two dips (along a ridge), each its own,
+    # unless one lies under the other's strut tip.
     level = 0.1 * options.min_gap_mm
     taken = np.array(pts).reshape(-1, 3)
+    trough = _troughs(V, F, minima, level)
     held: list[np.ndarray] = []
-    for v in minima[np.argsort(V[minima, 2], kind="stable")]:
-        q = V[v]
-        near = np.vstack([taken, np.array(held).reshape(-1, 3)])
-        if len(near):
-            close = np.linalg.norm(near - q, axis=1) < 0.5 * s
-            if np.any(close & (np.abs(near[:, 2] - q[2]) <= level)):
+    seen: set[int] = set()
+    tips: dict[tuple, list[np.ndarray]] = {}  # held points by grid cell of the tip's size
+    for i in np.argsort(V[minima, 2], kind="stable"):
+        q = V[minima[i]]
+        if trough[i] in seen:
+            continue
+        c = np.floor(q / options.tip_mm).astype(np.int64)
+        near = [h for d in np.ndindex(3, 3, 3) for h in tips.get(tuple(c + np.array(d) - 1), ())]
+        if near and np.min(np.linalg.norm(np.array(near) - q, axis=1)) < options.tip_mm:
+            continue  # under the tip of a strut already there
+        if len(taken):
+            close = np.linalg.norm(taken - q, axis=1) < 0.5 * s
+            if np.any(close & (np.abs(taken[:, 2] - q[2]) <= level)):
                 continue
+        seen.add(int(trough[i]))
         held.append(q)
+        tips.setdefault(tuple(c), []).append(q)
     for q in held:
         pts.append(q)
         kinds.append(1)

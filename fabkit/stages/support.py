@@ -17,7 +17,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 8
+VERSION = 9
 
 
 class Section(SectionModel):
