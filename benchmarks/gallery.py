@@ -75,7 +75,7 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     embed = seconds.get("embed", 0.0)
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
-        f"| {total:.0f} s ({embed:.0f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
+        f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
         f"| {hours(slicer.get('value'))} | {verdict} |"
     )
 
@@ -106,21 +106,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*", help="recipe names (default: every recipe in recipes/)")
     ap.add_argument("--table-only", action="store_true", help="do not build; tabulate the last builds")
+    ap.add_argument("-j", "--jobs", type=int, default=2, help="recipes built at once (default 2)")
     args = ap.parse_args(argv)
 
-    from fabkit.runner import build
+    from fabkit.runner import build_many
 
     recipes = sorted((ROOT / "recipes").glob("*.yaml"))
     if args.names:
         recipes = [r for r in recipes if r.stem in args.names]
     cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
+    if not args.table_only:
+        # the default build, then the prints that built sliced (only validate reruns)
+        todo = recipes
+        for overrides in ([], ["validate.slicer=prusaslicer"]):
+            print(f"== building {len(todo)} recipes{' with the slicer' if overrides else ''}, {args.jobs} at a time", flush=True)
+            results = build_many([str(r) for r in todo], args.jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
+            for r, result in zip(todo, results):
+                print(f"{r.stem}: {'ok' if result.ok else 'FAILED: ' + str(result.error)}", flush=True)
+            todo = [r for r, result in zip(todo, results) if result.ok]
     rows = []
     for r in recipes:
-        if not args.table_only:
-            print(f"== {r.stem}", flush=True)
-            result = build(r, cache_dir=cache, prints_dir=prints)
-            if result.ok:
-                build(r, overrides=["validate.slicer=prusaslicer"], cache_dir=cache, prints_dir=prints)
         if not (prints / r.stem / "report.json").exists():
             print(f"{r.stem}: no report (the build failed before validate)")
             continue
@@ -130,9 +135,9 @@ def main(argv=None) -> int:
         line = row(r.stem, prints, stage_seconds(r, cache))
         print(line, flush=True)
         rows.append(line)
-    if not args.table_only:
-        which = "" if not args.names else f" (this run built {len(rows)} of {len(sorted((ROOT / 'recipes').glob('*.yaml')))} recipes)"
-        write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
+    total = len(sorted((ROOT / "recipes").glob("*.yaml")))
+    which = "" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)"
+    write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
     return 0
 
 
