@@ -73,3 +73,20 @@ def test_point_to_mesh_distance_closed_form():
     F = np.array([[0, 1, 2], [0, 2, 3]])
     P = np.array([[0.5, 0.5, 2.0], [2.0, 0.5, 0.0], [-1.0, -1.0, 1.0]])
     np.testing.assert_allclose(points_to_mesh(P, V, F), [2.0, 1.0, np.sqrt(3.0)])
+
+
+def test_faces_kept_round_a_crossing_come_back_unchanged(cap_solid):
+    """The region left alone is in the output face for face; the rest is reduced; the whole stays one closed body."""
+    from fabkit.fab.simplify import _fast_simplify, _faces_near
+
+    V, F = np.asarray(cap_solid.vertices), np.asarray(cap_solid.faces)
+    top = V[np.argmax(V[:, 2])]
+    keep = _faces_near(V, F, top[None, :], 4.0)
+    assert 10 < keep.sum() < len(F) // 4
+    Vs, Fs = _fast_simplify(V, F, 3000, keep)
+    assert len(Fs) < len(F) // 2
+    tri = lambda V, F: {tuple(np.round(V[f], 12).ravel()) for f in F}
+    assert tri(V, F[keep]) <= tri(Vs, Fs)  # every kept face, corner for corner
+    rep = inspect_solid(Vs, Fs)
+    assert rep.ok and rep.bodies == 1 and rep.genus == 0
+    assert rep.volume_mm3 == pytest.approx(inspect_solid(V, F).volume_mm3, rel=0.02)

@@ -4,7 +4,9 @@ fast-simplification (quadric edge collapse) is fast but can leave tears,
 non-manifold edges or folded faces, so every result is checked: manifold3d
 must accept it as one body of the same genus, and
 :func:`fabkit.fab.intersect.intersecting_pairs` must find no crossing.
-A broken result is retried with a milder reduction, then replaced by
+Where the result crosses itself, the faces round each crossing are kept as
+they were and the rest simplified again; a result still broken is retried
+with a milder reduction, then replaced by
 manifold3d's own ``simplify(tolerance)`` (which keeps the mesh manifold);
 if nothing valid reaches the target, the best valid mesh is kept and the
 shortfall reported. A broken mesh is never returned.
@@ -19,20 +21,74 @@ import numpy as np
 #: Targets tried with fast-simplification, as fractions of the way from the input's count to max_faces.
 _MILDER = (1.0, 0.75, 0.5)
 
+#: Rounds of leaving the faces round fast-simplification's crossings as they were.
+PROTECT_ROUNDS = 3
+
+#: Radius of the region kept round each crossing, in wall thicknesses.
+PROTECT_RADIUS = 2.0
+
 #: Tolerances (fractions of the wall thickness) tried with manifold3d's simplify.
 _TOLERANCE_STEPS = (0.005, 0.01, 0.02, 0.05)
 
 
 def _valid(V, F, genus: int):
+    ok, why, _ = _valid_where(V, F, genus)
+    return ok, why
+
+
+def _valid_where(V, F, genus: int):
+    """As :func:`_valid`, plus a point on each crossing (empty when the mesh fails otherwise or not at all)."""
+    from fabkit.fab.intersect import intersecting_pairs
     from fabkit.fab.solidify import inspect_solid
 
     r = inspect_solid(V, F, self_intersections=False)
     if not (r.status == "NoError" and r.bodies == 1 and r.genus == genus and r.volume_mm3 > 0):
-        return False, f"{r.status}, {r.bodies} bodies, genus {r.genus}"
-    from fabkit.fab.intersect import intersecting_pairs
+        return False, f"{r.status}, {r.bodies} bodies, genus {r.genus}", np.zeros((0, 3))
+    pairs, points = intersecting_pairs(V, F, return_points=True)
+    return len(pairs) == 0, f"{len(pairs)} self-intersecting pairs", points
 
-    n = len(intersecting_pairs(V, F))
-    return n == 0, f"{n} self-intersecting pairs"
+
+def _faces_near(V, F, points, radius_mm: float) -> np.ndarray:
+    """(m,) bool: faces whose centroid lies within ``radius_mm`` of any of ``points``."""
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(points).query(V[F].mean(axis=1), distance_upper_bound=radius_mm)
+    return np.isfinite(d)
+
+
+def _fast_simplify(V, F, target: int, keep: np.ndarray):
+    """fast-simplification of ``(V, F)`` to about ``target`` faces, the faces marked ``keep`` left as they are.
+
+    The kept faces are cut out, the rest simplified with its new border
+    fixed (``preserve_border``: no edge touching it collapses, so its
+    vertices stay where they were), and the kept faces put back on those
+    vertices.
+    """
+    import fast_simplification
+
+    V = np.ascontiguousarray(V, np.float64)
+    if not keep.any():
+        Vs, Fs = fast_simplification.simplify(V, np.ascontiguousarray(F, np.int64), target_count=target, agg=7)
+        return np.asarray(Vs, np.float64), np.asarray(Fs, np.int64)
+    rest = np.ascontiguousarray(F[~keep], np.int64)
+    Vs, Fs = fast_simplification.simplify(
+        V, rest, target_count=max(target - int(keep.sum()), 4), agg=7, preserve_border=True
+    )
+    Vs, Fs = np.asarray(Vs, np.float64), np.asarray(Fs, np.int64)
+    # the kept faces' vertices: on the border, found in the output where they were; inside, added
+    index = {p.tobytes(): i for i, p in enumerate(Vs)}
+    used = np.unique(F[keep])
+    lut = np.full(len(V), -1, np.int64)
+    extra = []
+    for v in used.tolist():
+        i = index.get(V[v].tobytes())
+        if i is None:
+            i = len(Vs) + len(extra)
+            extra.append(V[v])
+        lut[v] = i
+    if extra:
+        Vs = np.vstack([Vs, np.array(extra)])
+    return Vs, np.vstack([Fs, lut[F[keep]]])
 
 
 def _carry_labels(V0, F0, L0, V, F):
@@ -89,20 +145,25 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
             V, F, method = Vt, Ft, "manifold3d"
 
     if len(F) > max_faces:
-        import fast_simplification
-
         done = False
         for frac in _MILDER:
             target = int(round(len(F) - frac * (len(F) - max_faces)))
-            if progress is not None:
-                progress.update(f"fast-simplification to {target} faces")
-            Vs, Fs = fast_simplification.simplify(
-                np.ascontiguousarray(V, np.float32), np.ascontiguousarray(F, np.int64), target_count=target, agg=7
-            )
-            Vs = np.asarray(Vs, np.float64)
-            Fs = np.asarray(Fs, np.int64)
-            ok, why = _valid(Vs, Fs, genus)
-            attempts.append({"method": "fast-simplification", "target": target, "faces": len(Fs), "ok": ok, "why": why})
+            keep = np.zeros(len(F), dtype=bool)
+            for _ in range(PROTECT_ROUNDS + 1):
+                if progress is not None:
+                    progress.update(f"fast-simplification to {target} faces" + (f", {int(keep.sum())} kept as they are" if keep.any() else ""))
+                Vs, Fs = _fast_simplify(V, F, target, keep)
+                ok, why, points = _valid_where(Vs, Fs, genus)
+                attempts.append(
+                    {"method": "fast-simplification", "target": target, "faces": len(Fs), "kept_faces": int(keep.sum()), "ok": ok, "why": why}
+                )
+                if ok or not len(points):
+                    break
+                # leave the faces round each crossing as they were, and simplify the rest again
+                grown = keep | _faces_near(V, F, points, PROTECT_RADIUS * thickness)
+                if grown.sum() == keep.sum():
+                    break
+                keep = grown
             if ok:
                 V, F, method = Vs, Fs, "fast-simplification"
                 done = len(Fs) <= max_faces

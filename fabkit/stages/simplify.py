@@ -14,7 +14,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 1
+VERSION = 2
 
 
 class Section(SectionModel):
