@@ -315,3 +315,20 @@ def test_a_wall_exactly_at_the_limit_passes():
     assert checks["thickness"]["status"] == "pass", checks["thickness"]["message"]
     checks, _ = statuses(*S.thin_wall(wall=0.78))
     assert checks["thickness"]["status"] == "fail"
+
+
+def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeypatch):
+    """Slow slicing says nothing against the print; a refusal does."""
+    import fabkit.report.check_material as cm
+
+    v, f = S.box()
+    for name, body, status in (("slow", "sleep 5", "warn"), ("refuses", "echo 'Error: no way' >&2; exit 1", "fail")):
+        exe = tmp_path / name / "prusa-slicer"
+        exe.parent.mkdir()
+        exe.write_text(f"#!/bin/sh\n{body}\n")
+        exe.chmod(0o755)
+        monkeypatch.setenv("PATH", f"{exe.parent}:/usr/bin:/bin")
+        monkeypatch.setattr(cm, "SLICER_TIMEOUT_S", 0.5)
+        entry = cm.check_slicer(PrintMesh(v, f), FDM, PLA).entry
+        assert entry["status"] == status, entry["message"]
+    assert "no way" in entry["message"]

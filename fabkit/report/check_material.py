@@ -164,7 +164,7 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=SLICER_TIMEOUT_S, cwd=tmp)
         except subprocess.TimeoutExpired:
-            return {"ok": False, "error": f"prusa-slicer took longer than {SLICER_TIMEOUT_S} s"}
+            return {"ok": False, "timed_out": True, "error": f"prusa-slicer took longer than {SLICER_TIMEOUT_S} s"}
         if proc.returncode != 0 or not out.exists():
             lines = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip() and "[trace]" not in ln and "[debug]" not in ln]
             return {"ok": False, "error": " / ".join(lines[-3:]) or f"exit code {proc.returncode}"}
@@ -191,10 +191,14 @@ def check_material(pm: PrintMesh, printer: dict, material: dict, region_layers: 
 
 
 def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
-    """PrusaSlicer's own time and filament; fails when it refuses the model (FDM profiles only)."""
+    """PrusaSlicer's own time and filament; fails when it refuses the model, warns when it runs out of time (FDM profiles only)."""
     if printer["profile"] != "fdm":
         return not_checked("slicer", f"the PrusaSlicer comparison slices FDM prints; the profile is {printer['profile']!r}", "s")
     res = slice_with_prusaslicer(pm, printer, material)
+    if res.get("timed_out"):
+        # slow slicing (a large organic print on a small machine) says nothing against the print
+        msg = f"PrusaSlicer did not finish within {SLICER_TIMEOUT_S} s, so it gives no estimate; the material check's estimate stands"
+        return Finding(make_entry("slicer", "warn", None, None, "s", msg, slicer=res))
     if not res["ok"]:
         return Finding(make_entry("slicer", "fail", None, None, "s", f"prusa-slicer refused the model: {res['error']}", slicer=res))
     est = _estimate(pm, printer, material, region_layers)

@@ -16,7 +16,7 @@ from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.stages._section import SectionModel
 
-VERSION = 2
+VERSION = 3
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
