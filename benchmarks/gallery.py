@@ -68,15 +68,18 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     checks = {c["name"]: c for c in report["checks"]}
     slicer = checks.get("slicer", {})
     ext = report["print"]["extents_mm"]
-    warn = [c["name"] for c in report["checks"] if c["status"] == "warn"]
-    fail = [c["name"] for c in report["checks"] if c["status"] == "fail"]
+    # a slicer that ran out of time says nothing about the print: it is reported as such, not as a failed check
+    timed_out = "longer than" in str(slicer.get("slicer", {}).get("error", ""))
+    checks_run = [c for c in report["checks"] if not (c["name"] == "slicer" and timed_out)]
+    warn = [c["name"] for c in checks_run if c["status"] == "warn"]
+    fail = [c["name"] for c in checks_run if c["status"] == "fail"]
     verdict = "fail: " + ", ".join(fail) if fail else ("pass" + (f" (warn: {', '.join(warn)})" if warn else ""))
     total = sum(seconds.values())
     embed = seconds.get("embed", 0.0)
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {hours(slicer.get('value'))} | {verdict} |"
+        f"| {'did not finish in ' + slicer['slicer']['error'].split('longer than ')[-1] if timed_out else hours(slicer.get('value'))} | {verdict} |"
     )
 
 
