@@ -79,8 +79,16 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {'did not finish in ' + slicer['slicer']['error'].split('longer than ')[-1] if timed_out else hours(slicer.get('value'))} | {verdict} |"
+        f"| {_slicer_cell(slicer, timed_out)} | {verdict} |"
     )
+
+
+def _slicer_cell(slicer: dict, timed_out: bool) -> str:
+    if not slicer or slicer.get("status") == "not checked":
+        return "not sliced"
+    if timed_out:
+        return "did not finish in " + slicer["slicer"]["error"].split("longer than ")[-1]
+    return hours(slicer.get("value"))
 
 
 def write_table(rows: list[str], readme: Path, header: str) -> None:
