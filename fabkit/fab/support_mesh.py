@@ -251,12 +251,17 @@ def _repair_rounds(vertices, faces, tol_mm: float, rounds: int, frozen: np.ndarr
             break
     fin = back_to_back(F)
     if fin.any():
-        F, kept = F[~fin], kept[~fin]
-        used = np.unique(F)
-        lut = np.full(len(V), -1, np.int64)
-        lut[used] = np.arange(len(used))
-        V, F = V[used], lut[F]
+        V, F = compact(V, F[~fin])
+        kept = kept[~fin]
     return V, F, kept
+
+
+def compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh without the vertices no face uses, faces renumbered in the same order."""
+    used = np.unique(faces)
+    lut = np.full(len(vertices), -1, np.int64)
+    lut[used] = np.arange(len(used))
+    return vertices[used], lut[faces]
 
 
 def back_to_back(faces: np.ndarray) -> np.ndarray:

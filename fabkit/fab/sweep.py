@@ -219,7 +219,7 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
     """
     from manifold3d import Manifold, Mesh64, OpType
 
-    from fabkit.fab.support_mesh import back_to_back, repair_slivers
+    from fabkit.fab.support_mesh import back_to_back, compact, repair_slivers
 
     for p in parts:
         if p.status().name != "NoError":
@@ -258,8 +258,5 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         out[mine] = np.asarray(labels, np.int32)[face_id[mine]]
     V, Fo, kept = repair_slivers(V, Fo, REPAIR_MM, rounds=SLIVER_ROUNDS)
     keep = ~back_to_back(Fo)  # the repair drops fins, but returns its input unchanged when it fails
-    Fo = Fo[keep]
-    used = np.unique(Fo)
-    lut = np.full(len(V), -1, np.int64)
-    lut[used] = np.arange(len(used))
-    return V[used], lut[Fo], out[kept][keep], status
+    V, Fo = compact(V, Fo[keep])
+    return V, Fo, out[kept][keep], status

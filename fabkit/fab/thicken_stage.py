@@ -8,17 +8,11 @@ import numpy as np
 
 from fabkit.fab.scale import extents
 from fabkit.fab.scale import scale_mm as _scale_mm
+from fabkit.fab.support_mesh import compact
 
 
 #: Rays cast inward from random surface points to measure the walls.
 WALL_SAMPLES = 2000
-
-
-def _compact(V: np.ndarray, F: np.ndarray):
-    used = np.unique(F)
-    lut = np.full(len(V), -1, np.int64)
-    lut[used] = np.arange(len(used))
-    return V[used], lut[F]
 
 
 def thicken_surface(
@@ -99,7 +93,7 @@ def thicken_surface(
         ) from None
     except ValueError as exc:
         raise StageFailed(f"cannot thicken this surface: {exc}", hint="surface") from None
-    Vs, Fs = _compact(shell.vertices, shell.faces)
+    Vs, Fs = compact(shell.vertices, shell.faces)
     report = inspect_solid(Vs, Fs, self_intersections=False)
     chi = euler_characteristic(F)
     expected_genus = 1 - chi
