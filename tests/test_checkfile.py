@@ -125,7 +125,7 @@ def test_fabkit_check_exit_codes(tmp_path, name, code):
         path.write_text("not a mesh\n")
     else:
         path = write(tmp_path, name, getattr(S, name[:-4])())
-    out = subprocess.run([sys.executable, "-m", "fabkit", "check", str(path)], capture_output=True, text=True, timeout=300)
+    out = subprocess.run([sys.executable, "-m", "fabkit", "check", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=300)
     assert out.returncode == code, out.stdout + out.stderr
     if code == 2:
         lines = [ln for ln in out.stderr.splitlines() if ln.strip()]

@@ -302,7 +302,7 @@ def test_solid_agrees_with_prusaslicer_info(tmp_path, make):
     v, f = make()
     path = tmp_path / "model.stl"
     write_stl(path, v, f)
-    info = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120).stdout
+    info = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120).stdout
     found = check_solid(PrintMesh(v, f), FDM).entry
     assert ("manifold = yes" in info) == (found["open_edges"] == 0 and found["nonmanifold_edges"] == 0)
     assert int(re.search(r"number_of_parts\s*=\s*(\d+)", info).group(1)) == found["bodies"]

@@ -21,13 +21,13 @@ def test_every_command_has_help(args):
 
 
 def test_version_and_module_entry_point():
-    proc = subprocess.run([sys.executable, "-m", "fabkit", "--version"], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "--version"], capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 0
     assert proc.stdout.strip() == f"fabkit, version {__version__}"
 
 
 def test_recipes_lists_every_ready_recipe(repo_root):
-    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=repo_root, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=repo_root, capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 0
     lines = proc.stdout.strip().splitlines()
     assert len(lines) == len(list((repo_root / "recipes").glob("*.yaml")))
@@ -35,7 +35,7 @@ def test_recipes_lists_every_ready_recipe(repo_root):
 
 
 def test_recipes_outside_the_project_says_so(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=tmp_path, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 2
     assert "no recipes" in proc.stderr
 
@@ -55,7 +55,7 @@ def test_clean_removes_one_print_and_refuses_paths(tmp_path):
 
 def test_bad_until_is_one_line(tmp_path, tiny_recipe):
     proc = subprocess.run(
-        [sys.executable, "-m", "fabkit", "build", str(tiny_recipe), "--until", "paint"], cwd=tmp_path, capture_output=True, text=True
+        [sys.executable, "-m", "fabkit", "build", str(tiny_recipe), "--until", "paint"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace"
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0
@@ -65,7 +65,7 @@ def test_bad_until_is_one_line(tmp_path, tiny_recipe):
 def test_check_on_a_text_file_is_one_line(tmp_path):
     bad = tmp_path / "notes.stl"
     bad.write_text("this is not a mesh\n")
-    proc = subprocess.run([sys.executable, "-m", "fabkit", "check", str(bad)], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "check", str(bad)], capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "Traceback" not in proc.stderr

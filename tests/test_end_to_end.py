@@ -21,7 +21,7 @@ def pseudosphere(tmp_path_factory):
         [sys.executable, "-m", "fabkit", "build", str(REPO / "recipes" / "pseudosphere.yaml"), "--set", "surface.edge_length=0.12"],
         cwd=tmp,
         capture_output=True,
-        text=True,
+        encoding="utf-8", errors="replace",
         timeout=900,
     )
     return tmp, proc
@@ -55,13 +55,13 @@ def test_stl_is_a_volume_on_the_bed(pseudosphere):
 def test_prusaslicer_accepts_and_slices_it(pseudosphere):
     tmp, _ = pseudosphere
     stl = tmp / "prints" / "pseudosphere" / "pseudosphere.stl"
-    info = subprocess.run(["prusa-slicer", "--info", str(stl)], capture_output=True, text=True, timeout=300)
+    info = subprocess.run(["prusa-slicer", "--info", str(stl)], capture_output=True, encoding="utf-8", errors="replace", timeout=300)
     assert info.returncode == 0, info.stderr
     assert re.search(r"manifold\s*=\s*yes", info.stdout), info.stdout
     assert re.search(r"number_of_parts\s*=\s*1\b", info.stdout), info.stdout
     gcode = tmp / "out.gcode"
     sliced = subprocess.run(
-        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(stl)], capture_output=True, text=True, timeout=600
+        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(stl)], capture_output=True, encoding="utf-8", errors="replace", timeout=600
     )
     assert sliced.returncode == 0, sliced.stdout + sliced.stderr
     text = gcode.read_text(errors="replace")
@@ -73,7 +73,7 @@ def test_prusaslicer_accepts_and_slices_it(pseudosphere):
 def test_admesh_repairs_nothing(pseudosphere):
     tmp, _ = pseudosphere
     out = subprocess.run(
-        ["admesh", str(tmp / "prints" / "pseudosphere" / "pseudosphere.stl")], capture_output=True, text=True, timeout=300
+        ["admesh", str(tmp / "prints" / "pseudosphere" / "pseudosphere.stl")], capture_output=True, encoding="utf-8", errors="replace", timeout=300
     ).stdout
     for field in ("Edges fixed", "Facets reversed", "Backwards edges"):
         m = re.search(rf"{field}\s*:\s*(\d+)", out)

@@ -39,7 +39,7 @@ def test_package_layout(labelled):
         assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in zf.infolist())
         assert b'Extension="model"' in zf.read("[Content_Types].xml")
         assert b'Target="/3D/3dmodel.model"' in zf.read("_rels/.rels")
-        model = zf.read("3D/3dmodel.model").decode()
+        model = zf.read("3D/3dmodel.model").decode("utf-8", "replace")
     assert 'unit="millimeter"' in model
     assert model.count("<triangle ") == len(F) and model.count("<vertex ") == len(V)
     assert '<base name="block" displaycolor="%sFF"/>' % PALETTE[0] in model
@@ -61,7 +61,7 @@ def test_read_back_keeps_geometry_and_labels(labelled, tmp_path):
     np.testing.assert_array_equal(F2, F)
     np.testing.assert_array_equal(L2, labels)
     assert names == ["block", "peg"]
-    assert "#0000FFFF" in zipfile.ZipFile(path).read("3D/3dmodel.model").decode()
+    assert "#0000FFFF" in zipfile.ZipFile(path).read("3D/3dmodel.model").decode("utf-8", "replace")
 
 
 def test_trimesh_reads_a_volume(labelled, tmp_path):
@@ -93,7 +93,7 @@ def test_prusaslicer_accepts_it_as_one_manifold_part(labelled, tmp_path):
     V, F, labels, volume = labelled
     path = tmp_path / "m.3mf"
     path.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
-    out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     info = dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
     assert info["manifold"] == "yes"
@@ -108,10 +108,10 @@ def test_prusaslicer_reads_the_painting(labelled, tmp_path):
     src, dst = tmp_path / "m.3mf", tmp_path / "rt.3mf"
     src.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
     out = subprocess.run(
-        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, text=True, timeout=120
+        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, encoding="utf-8", errors="replace", timeout=120
     )
     assert out.returncode == 0 and dst.exists(), out.stderr[-2000:]
-    model = zipfile.ZipFile(dst).read("3D/3dmodel.model").decode()
+    model = zipfile.ZipFile(dst).read("3D/3dmodel.model").decode("utf-8", "replace")
     painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', model))
     # extruder 1 is code "4", extruder 2 is code "8"
     assert painted == {"4": int((labels == 0).sum()), "8": int((labels == 1).sum())}
@@ -119,7 +119,7 @@ def test_prusaslicer_reads_the_painting(labelled, tmp_path):
 
 def test_one_label_is_not_painted(labelled):
     V, F, _, _ = labelled
-    model = zipfile.ZipFile(io.BytesIO(threemf_bytes(V, F))).read("3D/3dmodel.model").decode()
+    model = zipfile.ZipFile(io.BytesIO(threemf_bytes(V, F))).read("3D/3dmodel.model").decode("utf-8", "replace")
     assert "mmu_segmentation=" not in model and 'p1="0"' in model
 
 
@@ -148,14 +148,14 @@ def test_supported_print_keeps_its_regions(tmp_path):
     assert names == ["stem", "cap", "base", "supports"]
     src, dst = tmp_path / "p.3mf", tmp_path / "rt.3mf"
     src.write_bytes(threemf_bytes(s.vertices, s.faces, s.face_labels, names))
-    out = subprocess.run(["prusa-slicer", "--info", str(src)], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(["prusa-slicer", "--info", str(src)], capture_output=True, encoding="utf-8", errors="replace", timeout=120)
     info = dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
     assert info["manifold"] == "yes" and int(info["number_of_parts"]) == 1
     out = subprocess.run(
-        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, text=True, timeout=120
+        ["prusa-slicer", "--export-3mf", "--output", str(dst), str(src)], capture_output=True, encoding="utf-8", errors="replace", timeout=120
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', zipfile.ZipFile(dst).read("3D/3dmodel.model").decode()))
+    painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', zipfile.ZipFile(dst).read("3D/3dmodel.model").decode("utf-8", "replace")))
     counts = np.bincount(s.face_labels, minlength=4)
     assert painted == {"4": counts[0], "8": counts[1], "0C": counts[2], "1C": counts[3]}
 
@@ -167,9 +167,9 @@ def test_painted_3mf_slices_on_a_single_extruder(labelled, tmp_path):
     src, gcode = tmp_path / "m.3mf", tmp_path / "m.gcode"
     src.write_bytes(threemf_bytes(V, F, labels, ["block", "peg"]))
     out = subprocess.run(
-        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(src)], capture_output=True, text=True, timeout=300
+        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(src)], capture_output=True, encoding="utf-8", errors="replace", timeout=300
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    text = gcode.read_text()
+    text = gcode.read_text(errors="replace")
     assert "; estimated printing time" in text
     assert not re.search(r"^T[1-9]", text, flags=re.M)

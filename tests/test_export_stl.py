@@ -74,13 +74,13 @@ def test_bad_indices_are_refused():
 
 
 def prusa_info(path) -> dict:
-    out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     return dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
 
 
 def admesh_stats(path) -> dict:
-    out = subprocess.run(["admesh", str(path)], capture_output=True, text=True, timeout=120)
+    out = subprocess.run(["admesh", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     return {k.strip(): int(v) for k, v in re.findall(r"^([A-Za-z][A-Za-z ]*?)\s*:\s+(\d+)(?:\s|$)", out.stdout, flags=re.M)}
 

@@ -55,7 +55,7 @@ def test_sigkill_at_random_moments_then_rebuild_is_identical(tmp_path, tiny_reci
             os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
         assert_no_partial_outputs(work / "prints")
-    done = subprocess.run([sys.executable, "-m", "fabkit", "build", str(tiny_recipe), "-q"], cwd=work, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-m", "fabkit", "build", str(tiny_recipe), "-q"], cwd=work, capture_output=True, encoding="utf-8", errors="replace")
     assert done.returncode == 0, done.stderr
     assert sha(work / "prints" / "tiny" / "tiny.stl") == want
     assert not list((work / "prints").rglob(".*.tmp"))

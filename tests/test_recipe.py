@@ -98,7 +98,7 @@ def test_cli_exits_2_with_one_line_and_writes_nothing(tmp_path, text):
         [sys.executable, "-m", "fabkit", "build", str(path)],
         cwd=tmp_path,
         capture_output=True,
-        text=True,
+        encoding="utf-8", errors="replace",
     )
     assert proc.returncode == 2
     err = proc.stderr.strip().splitlines()
@@ -110,6 +110,6 @@ def test_cli_exits_2_with_one_line_and_writes_nothing(tmp_path, text):
 
 
 def test_cli_missing_recipe_file(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "fabkit", "build", "nope.yaml"], cwd=tmp_path, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "build", "nope.yaml"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 2
     assert proc.stderr.strip() == "fabkit: nope.yaml: no such recipe file"

@@ -209,7 +209,7 @@ def test_renders_need_no_display(tmp_path):
         "sys.stdout.buffer.write(png)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, timeout=120, cwd=tmp_path)
-    assert out.returncode == 0, out.stderr.decode()[-500:]
+    assert out.returncode == 0, out.stderr.decode("utf-8", "replace")[-500:]
     img = decode(out.stdout)
     assert img.shape == (450, 1200, 3) and np.mean(np.any(img < 250, axis=2)) > 0.05
 

@@ -121,14 +121,14 @@ def test_failing_stage_keeps_earlier_cache_and_the_last_print(built, monkeypatch
 
 def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
     cmd = [sys.executable, "-m", "fabkit", "build", str(tiny_recipe)]
-    first = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True)
+    first = subprocess.run(cmd, cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert first.returncode in (0, 1), first.stderr
     assert "Traceback" not in first.stderr
     assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
-    dry = subprocess.run(cmd + ["-n"], cwd=tmp_path, capture_output=True, text=True)
+    dry = subprocess.run(cmd + ["-n"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert dry.returncode == 0
     assert dry.stdout.count("up to date") == len(ALL)
-    forced = subprocess.run(cmd + ["--force", "--until", "surface", "-q"], cwd=tmp_path, capture_output=True, text=True)
+    forced = subprocess.run(cmd + ["--force", "--until", "surface", "-q"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert forced.returncode == 0, forced.stderr
 
 

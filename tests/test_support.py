@@ -295,12 +295,12 @@ def test_output_is_slicer_ready(tmp_path):
     assert mesh.is_volume
     assert mesh.bounds[0, 2] == 0.0
     if shutil.which("prusa-slicer"):
-        out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, text=True, timeout=120).stdout
+        out = subprocess.run(["prusa-slicer", "--info", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120).stdout
         info = dict(re.findall(r"^(\w+) = +(.*)$", out, flags=re.M))
         assert info["manifold"] == "yes" and int(info["number_of_parts"]) == 1
         assert float(info["min_z"]) == 0.0
     if shutil.which("admesh"):
-        out = subprocess.run(["admesh", str(path)], capture_output=True, text=True, timeout=120).stdout
+        out = subprocess.run(["admesh", str(path)], capture_output=True, encoding="utf-8", errors="replace", timeout=120).stdout
         stats = dict(re.findall(r"^([A-Za-z][A-Za-z ]*?)\s*:\s+(\d+)(?:\s|$)", out, flags=re.M))
         for key in ("Edges fixed", "Facets reversed", "Backwards edges", "Degenerate facets"):
             assert int(stats[key]) == 0, (key, stats[key])
@@ -324,10 +324,10 @@ def test_prusaslicer_slices_a_supported_print(tmp_path):
     stl, gcode = tmp_path / "mini.stl", tmp_path / "mini.gcode"
     stl.write_bytes(stl_bytes(s.vertices, s.faces))
     out = subprocess.run(
-        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(stl)], capture_output=True, text=True, timeout=300
+        ["prusa-slicer", "--export-gcode", "--output", str(gcode), str(stl)], capture_output=True, encoding="utf-8", errors="replace", timeout=300
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    text = gcode.read_text()
+    text = gcode.read_text(errors="replace")
     assert "; estimated printing time" in text
     import re
 

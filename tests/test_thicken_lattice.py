@@ -7,7 +7,7 @@ import pytest
 
 from fabkit.errors import RecipeError, StageFailed
 from fabkit.fab.intersect import intersecting_pairs
-from fabkit.fab.lattice import AROUND, lattice_solid
+from fabkit.fab.lattice import AROUND, TAPER, lattice_solid
 from fabkit.fab.solidify import inspect_solid
 from fabkit.fab.thicken_samples import as_pipeline, height_field
 from fabkit.mesh import Embedding
@@ -109,7 +109,10 @@ def test_flat_lattice_volume_is_strut_length_times_section_less_the_joints(hexag
 def test_lattice_walls_are_the_strut_across_its_flats(hexagons):
     _, sol = hexagons
     across_flats = STRUT_MM * np.cos(np.pi / AROUND)
-    assert sol.info["wall_min_mm"] >= 0.99 * across_flats
+    # Almost everywhere the wall is the polygon across its flats; only where a strut's
+    # end, narrowed by TAPER, comes out of a joint may a ray find it thinner.
+    assert sol.info["wall_p01_mm"] >= 0.99 * across_flats
+    assert sol.info["wall_min_mm"] >= 0.99 * TAPER * across_flats
     assert sol.info["wall_min_mm"] >= 0.9 * STRUT_MM
     assert len(intersecting_pairs(sol.vertices, sol.faces)) == 0
 

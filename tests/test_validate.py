@@ -176,7 +176,7 @@ def test_stage_module_imports_only_numpy_and_pydantic():
         "bad = [m for m in ('scipy', 'trimesh', 'manifold3d', 'pyvista', 'vtk') if m in sys.modules]; "
         "print(','.join(bad))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, encoding="utf-8", errors="replace", check=True).stdout.strip()
     assert out == ""
 
 

@@ -122,16 +122,17 @@ def _overlap(opt: BaseOptions) -> float:
 
 
 def _model_xy(model) -> np.ndarray:
-    mesh = model.to_mesh()
-    return np.asarray(mesh.vert_properties, np.float64)[:, :2]
+    from fabkit.meshops import manifold as m3
+
+    return m3.to_arrays(model, precision="float32")[0][:, :2]
 
 
 def _plate(model, opt: BaseOptions) -> BasePlan:
-    from manifold3d import CrossSection, JoinType
+    from fabkit.meshops import manifold as m3
 
     ov = _overlap(opt)
-    shadow = CrossSection.hull_points(_model_xy(model))
-    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments).simplify(CLEAN_MM)
+    shadow = m3.hull_2d(_model_xy(model))
+    outline = m3.offset_round(shadow, opt.base_margin_mm, opt.circular_segments).simplify(CLEAN_MM)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
@@ -142,17 +143,17 @@ def _plate(model, opt: BaseOptions) -> BasePlan:
 
 
 def _rim(model, opt: BaseOptions) -> BasePlan:
-    from manifold3d import CrossSection, FillRule, JoinType, Manifold
+    from fabkit.meshops import manifold as m3
 
     ov = _overlap(opt)
     lo, hi = np.asarray(model.bounding_box()[:3]), np.asarray(model.bounding_box()[3:])
     pad = 1.0
-    slab = Manifold.cube((hi[0] - lo[0] + 2 * pad, hi[1] - lo[1] + 2 * pad, opt.rim_probe_mm)).translate(
+    slab = m3.cube((hi[0] - lo[0] + 2 * pad, hi[1] - lo[1] + 2 * pad, opt.rim_probe_mm)).translate(
         (lo[0] - pad, lo[1] - pad, lo[2] - 1e-3)
     )
     band = model ^ slab
-    shadow = CrossSection(band.project().to_polygons(), FillRule.Positive)
-    outline = shadow.offset(opt.base_margin_mm, JoinType.Round, 2.0, opt.circular_segments).simplify(CLEAN_MM)
+    shadow = m3.cross_section(band.project().to_polygons(), "positive")
+    outline = m3.offset_round(shadow, opt.base_margin_mm, opt.circular_segments).simplify(CLEAN_MM)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
@@ -163,22 +164,20 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
 
 
 def _pedestal(model, opt: BaseOptions) -> BasePlan:
-    from manifold3d import Manifold
+    from fabkit.meshops import manifold as m3
 
     ov = _overlap(opt)
     seg = opt.circular_segments
     r_col = 0.5 * opt.column_diameter_mm
     lift = opt.base_height_mm + opt.column_height_mm
-    mesh = model.to_mesh()
-    V = np.asarray(mesh.vert_properties, np.float64)[:, :3]
-    F = np.asarray(mesh.tri_verts, np.int64)
+    V, F = m3.to_arrays(model, precision="float32")
     t = V[F]
     area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
     centroid = (area[:, None] * t.mean(axis=1)).sum(axis=0) / area.sum()
     lo, hi = model.bounding_box()[2], model.bounding_box()[5]
 
     def meets(xy) -> float | None:
-        probe = Manifold.cylinder(hi - lo + 2.0, r_col, r_col, seg).translate((xy[0], xy[1], lo - 1.0))
+        probe = m3.cylinder(hi - lo + 2.0, r_col, r_col, seg).translate((xy[0], xy[1], lo - 1.0))
         piece = model ^ probe
         return None if piece.is_empty() else float(piece.bounding_box()[2])
 
@@ -189,8 +188,8 @@ def _pedestal(model, opt: BaseOptions) -> BasePlan:
         z_hit = meets(axis)
     # In print coordinates the model is lifted by `lift`.
     top = lift + (z_hit - lo) + ov
-    foot = Manifold.cylinder(opt.base_height_mm, 0.5 * opt.foot_diameter_mm, 0.5 * opt.foot_diameter_mm, seg)
-    column = Manifold.cylinder(top - opt.base_height_mm + ov, r_col, r_col, seg).translate(
+    foot = m3.cylinder(opt.base_height_mm, 0.5 * opt.foot_diameter_mm, 0.5 * opt.foot_diameter_mm, seg)
+    column = m3.cylinder(top - opt.base_height_mm + ov, r_col, r_col, seg).translate(
         (0.0, 0.0, opt.base_height_mm - ov)
     )
     part = (foot + column).translate((axis[0], axis[1], 0.0))

@@ -200,13 +200,20 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
     """
     from fabkit.fab.intersect import intersecting_pairs
     from fabkit.fab.sweep import SLIVER_MM, union_labelled
+    from fabkit.meshops.manifold import NotASolid
 
     draws: dict = {}
+    ridges = None
     bad = np.zeros((0, 3))
+    crossing = np.zeros((0, 2), np.int64)
     for attempt in range(1, ATTEMPTS + 1):
         if progress is not None:
             progress.update(f"emboss: union {attempt}" + (f", {len(draws)} tubes drawn again" if draws else ""))
-        ridges = ridges_on_shell(sheets, paths, height_mm=height_mm, width_mm=width_mm, draws=draws)
+        try:
+            ridges = ridges_on_shell(sheets, paths, height_mm=height_mm, width_mm=width_mm, draws=draws)
+        except NotASolid as exc:  # a ridge's own tube is no solid: said as the union's status
+            V, F, L, status = None, None, None, exc.status
+            break
         V, F, L, status = union_labelled(vertices, faces, labels, ridges.parts, ridge_label)
         if status != "NoError":
             break

@@ -108,6 +108,7 @@ def lattice_solid(
     from fabkit.fab.tile_edges import chains, tile_edges
     from fabkit.fab.walls import inward_thickness
     from fabkit.mesh import Solid
+    from fabkit.meshops.manifold import NotASolid
 
     t0 = time.monotonic()
     try:
@@ -130,12 +131,15 @@ def lattice_solid(
         progress.update(f"lattice: {len(edges.paths)} struts")
     section = strut_section(strut_mm)
     parts = []
-    for chain, closed, joins in chains(edges.paths):
-        pts, nrm, scale = ring_points(
-            V[chain], vn[chain], corners=joins, extend_mm=EXTEND * strut_mm, taper=TAPER, closed=closed
-        )
-        parts.append(tube(pts, nrm, section, scale, closed=closed))
-    Vs, Fs, labels, status = union_labelled(None, None, None, parts, 0)
+    try:
+        for chain, closed, joins in chains(edges.paths):
+            pts, nrm, scale = ring_points(
+                V[chain], vn[chain], corners=joins, extend_mm=EXTEND * strut_mm, taper=TAPER, closed=closed
+            )
+            parts.append(tube(pts, nrm, section, scale, closed=closed))
+        Vs, Fs, labels, status = union_labelled(None, None, None, parts, 0)
+    except NotASolid as exc:  # a strut's own tube is no solid
+        Vs, Fs, labels, status = None, None, None, exc.status
     expected_genus = n_segments - n_joints + 1
     problems = solid_problems(
         Vs, Fs, status, expected_genus, " (one hole per cycle of the tile graph): struts far apart on the surface touch"

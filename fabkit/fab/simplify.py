@@ -91,6 +91,16 @@ def _fast_simplify(V, F, target: int, keep: np.ndarray):
     return Vs, np.vstack([Fs, lut[F[keep]]])
 
 
+def _manifold_simplify(V, F, tolerance_mm: float):
+    """manifold3d's ``simplify`` of a closed mesh (float32, as an STL keeps it); empty when it refuses the mesh."""
+    from fabkit.meshops import manifold as m3
+
+    man, status = m3.try_from_arrays(V, F, precision="float32")
+    if status != m3.OK:
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
+    return m3.to_arrays(m3.simplify(man, tolerance_mm), precision="float32")
+
+
 def _carry_labels(V0, F0, L0, V, F):
     from scipy.spatial import cKDTree
 
@@ -123,7 +133,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
         measured again.
     """
     from fabkit.fab.distance import hausdorff
-    from fabkit.fab.solidify import from_manifold, inspect_solid, mesh_area, mesh_volume, to_manifold
+    from fabkit.fab.solidify import inspect_solid, mesh_area, mesh_volume
     from fabkit.mesh import Solid
 
     t0 = time.monotonic()
@@ -137,8 +147,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
     V, F, method = V0, F0, "none"
 
     if tolerance_mm is not None and tolerance_mm > 0:
-        m = to_manifold(V0, F0).simplify(float(tolerance_mm))
-        Vt, Ft = from_manifold(m)
+        Vt, Ft = _manifold_simplify(V0, F0, float(tolerance_mm))
         ok, why = _valid(Vt, Ft, genus)
         attempts.append({"method": "manifold3d", "tolerance_mm": float(tolerance_mm), "faces": len(Ft), "ok": ok, "why": why})
         if ok:
@@ -171,8 +180,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
         if not done:
             for step in _TOLERANCE_STEPS:
                 tol = step * thickness
-                m = to_manifold(V, F).simplify(tol)
-                Vt, Ft = from_manifold(m)
+                Vt, Ft = _manifold_simplify(V, F, tol)
                 ok, why = _valid(Vt, Ft, genus)
                 attempts.append({"method": "manifold3d", "tolerance_mm": tol, "faces": len(Ft), "ok": ok, "why": why})
                 if ok and len(Ft) < len(F):

@@ -49,26 +49,28 @@ def weld(vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TOL.weld_mm):
 
 
 def to_manifold(vertices: np.ndarray, faces: np.ndarray):
-    """A ``manifold3d.Manifold`` of a welded mesh in mm (check ``.status()``).
+    """A ``manifold3d.Manifold`` of a welded mesh in mm, in float32 as an STL keeps it.
 
     Parameters
     ----------
     vertices : (n, 3) float64, mm
     faces : (m, 3) int64, outward
-    """
-    import manifold3d as m3
 
-    V = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1, 3)
-    F = np.ascontiguousarray(faces, dtype=np.uint32).reshape(-1, 3)
-    return m3.Manifold(m3.Mesh(vert_properties=V, tri_verts=F))
+    Raises
+    ------
+    fabkit.meshops.manifold.NotASolid
+        manifold3d does not accept the mesh (its ``status`` names why).
+    """
+    from fabkit.meshops import manifold as m3
+
+    return m3.from_arrays(vertices, faces, precision="float32")
 
 
 def from_manifold(manifold):
     """(vertices (n, 3) float64, faces (m, 3) int64) of a Manifold, vertices shared as manifold3d keeps them."""
-    mesh = manifold.to_mesh()
-    V = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3].copy()
-    F = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3).copy()
-    return V, F
+    from fabkit.meshops import manifold as m3
+
+    return m3.to_arrays(manifold, precision="float32")
 
 
 @dataclass
@@ -98,12 +100,12 @@ def inspect_solid(vertices: np.ndarray, faces: np.ndarray, *, self_intersections
         Also count self-intersecting face pairs (the costly part).
     """
     from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops import manifold as m3
 
-    m = to_manifold(vertices, faces)
-    status = m.status().name
-    if status != "NoError":
+    m, status = m3.try_from_arrays(vertices, faces, precision="float32")
+    if status != m3.OK:
         return SolidReport(status, 0, 0, 0.0, 0.0, -1)
-    bodies = len(m.decompose())
+    bodies = len(m3.shells(m))
     pairs = len(intersecting_pairs(vertices, faces)) if self_intersections else -1
     return SolidReport(status, bodies, int(m.genus()), float(m.volume()), float(m.surface_area()), pairs)
 

@@ -324,10 +324,10 @@ def strut_solid(
         Where the strut's axis meets ``bottom_z``, when not under ``top``: the
         strut leans (sheared, so every layer is the same round section shifted).
     """
-    from manifold3d import CrossSection, Manifold
+    from fabkit.meshops import manifold as m3
 
     prof = strut_profile(float(top[2]), bottom_z, bottom, options, overlap_mm, foot_mm)
-    solid = Manifold.revolve(CrossSection([prof]), options.circular_segments)
+    solid = m3.revolve(m3.cross_section([prof]), options.circular_segments)
     if phase_deg:
         solid = solid.rotate((0.0, 0.0, float(phase_deg)))
     if bottom_xy is not None:

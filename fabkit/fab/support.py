@@ -318,7 +318,7 @@ def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, ste
 
 
 def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap_mm: float, phase_deg: float):
-    from manifold3d import Manifold, OpType
+    from fabkit.meshops import manifold as m3
 
     parts = [model] + ([base_part] if base_part is not None else [])
     parts += [
@@ -328,10 +328,10 @@ def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap
         )
         for s in struts
     ]
-    united = Manifold.batch_boolean(parts, OpType.Add) if len(parts) > 1 else model
+    united = m3.union(parts)
     # Collapse the slivers the union leaves where struts cut faces (edges far
     # below print resolution), so that no two vertices meet in float32.
-    return _fill_pockets(united.simplify(CLEAN_MM))
+    return _fill_pockets(m3.simplify(united, CLEAN_MM))
 
 
 def _union_problem(vertices: np.ndarray, faces: np.ndarray) -> str | None:
@@ -366,7 +366,11 @@ def _fill_pockets(united):
     under ``POCKET_MM3``, the pockets are filled; anything else is left for
     the bodies check.
     """
-    parts = united.decompose()
+    from fabkit.meshops import manifold as m3
+
+    if m3.status(united) != m3.OK:
+        return united
+    parts = m3.shells(united)
     if len(parts) < 2:
         return united
     solids = [p for p in parts if p.volume() > 0]
@@ -377,16 +381,12 @@ def _fill_pockets(united):
 
 
 def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, base_label: int, strut_label: int):
-    """Per output triangle: the model's label (through its source face id), ``base`` or ``supports``."""
-    run_index = np.asarray(mesh.run_index, np.int64) // 3
-    src = np.repeat(np.asarray(mesh.run_original_id, np.int64), np.diff(run_index))
-    face_id = np.asarray(mesh.face_id, np.int64)
-    assert len(src) == len(face_id)
-    labels = np.full(len(src), strut_label, dtype=np.int32)
+    """Per output triangle of ``mesh`` (:class:`fabkit.meshops.manifold.LabelledArrays`): the model's label (through its source face id), ``base`` or ``supports``."""
+    labels = np.full(len(mesh.faces), strut_label, dtype=np.int32)
     if base_id is not None:
-        labels[src == base_id] = base_label
-    is_model = src == model_id
-    labels[is_model] = model_labels[face_id[is_model]]
+        labels[mesh.source_id == base_id] = base_label
+    is_model = mesh.source_id == model_id
+    labels[is_model] = model_labels[mesh.face_id[is_model]]
     return labels
 
 
@@ -438,7 +438,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     StageFailed
         The input is not a closed manifold, or the result is not one body.
     """
-    from manifold3d import Manifold
+    from fabkit.meshops import manifold as m3
 
     def say(text, frac=None):
         if progress is not None:
@@ -461,7 +461,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     V = V - np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
     before = figures(V, F, so.overhang_deg, floor_z=0.0)
 
-    model_id = int(Manifold.reserve_ids(1))
+    model_id = m3.reserve_ids(1)
     model = to_manifold(V, F, original_id=model_id)
 
     say(f"base: {options.base}")
@@ -483,13 +483,11 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     for attempt in range(UNION_ATTEMPTS):
         say(f"union of the model, base and {len(struts)} struts")
         united = _union(model, base_part, struts, options, overlap, phase_deg=segment * attempt / UNION_ATTEMPTS)
-        status = united.status()
-        if status.name != "NoError":
-            raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status.name})")
-        out = united.to_mesh64()
-        Vout = np.asarray(out.vert_properties, np.float64)[:, :3].copy()
-        Fout = np.asarray(out.tri_verts, np.int64).copy()
-        Vout, Fout, kept = repair_slivers(Vout, Fout, SLIVER_MM)
+        status = m3.status(united)
+        if status != m3.OK:
+            raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status})")
+        out = m3.labelled_arrays(united)
+        Vout, Fout, kept = repair_slivers(out.vertices, out.faces, SLIVER_MM)
         problem = _union_problem(Vout, Fout)
         if problem is None:
             break
@@ -498,7 +496,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
             f"support: {problem}, after {UNION_ATTEMPTS} unions with the struts turned",
             hint="support.spacing_mm or support.orient (struts meeting the model differently)",
         )
-    bodies = len(united.decompose())
+    bodies = len(m3.shells(united))
     if bodies != 1:
         raise StageFailed(
             f"support: model, base and {len(struts)} struts make {bodies} separate bodies, not one",

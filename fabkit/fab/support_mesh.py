@@ -25,38 +25,23 @@ def to_manifold(vertices: np.ndarray, faces: np.ndarray, original_id: int | None
     StageFailed
         When manifold3d refuses the mesh (open, non-manifold, unwelded).
     """
-    from manifold3d import Manifold, Mesh64
+    from fabkit.meshops import manifold as m3
 
-    F = np.ascontiguousarray(faces, dtype=np.uint64)
-    kw = {}
-    if original_id is not None:
-        kw = {
-            "run_index": np.array([0, 3 * len(F)], dtype=np.uint64),
-            "run_original_id": np.array([original_id], dtype=np.uint32),
-        }
-    mesh = Mesh64(
-        vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-        tri_verts=F,
-        face_id=np.arange(len(F), dtype=np.uint64),
-        **kw,
-    )
-    m = Manifold(mesh)
-    status = m.status()
-    if status.name != "NoError" or m.is_empty():
+    man, status = m3.try_from_arrays(vertices, faces, face_ids=True, original_id=original_id)
+    if status != m3.OK or man.is_empty():
         raise StageFailed(
-            f"support: the input solid ({len(vertices)} vertices, {len(F)} faces) is not a closed "
-            f"manifold mesh (manifold3d status {status.name})",
+            f"support: the input solid ({len(vertices)} vertices, {len(faces)} faces) is not a closed "
+            f"manifold mesh (manifold3d status {status if status != m3.OK else 'empty'})",
             hint="simplify.max_faces (a milder reduction keeps the solid manifold)",
         )
-    return m
+    return man
 
 
 def is_manifold(vertices: np.ndarray, faces: np.ndarray) -> bool:
     """Whether manifold3d accepts the mesh as a closed manifold (status NoError, not empty)."""
-    from manifold3d import Manifold, Mesh64
+    from fabkit.meshops import manifold as m3
 
-    m = Manifold(Mesh64(vert_properties=np.ascontiguousarray(vertices), tri_verts=np.ascontiguousarray(faces, np.uint64)))
-    return m.status().name == "NoError" and not m.is_empty()
+    return m3.is_solid(vertices, faces)
 
 
 def float32_collisions(vertices: np.ndarray) -> np.ndarray:
@@ -93,11 +78,23 @@ def collapse_tiny_edges(
     kept : (m',) int64
         Index in ``faces`` of each face kept (to carry labels).
     """
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    short = e[np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1) < tol_mm]
+    return merge_edges(vertices, faces, short, frozen)
+
+
+def merge_edges(
+    vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray, frozen: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge the two ends of each of ``edges`` ((k, 2) vertex indices) and drop the faces that collapse.
+
+    Each group of merged vertices keeps its lowest-index vertex, where it is.
+    Returns vertices, faces and ``kept`` as :func:`collapse_tiny_edges`.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    short = e[np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1) < tol_mm]
+    short = np.asarray(edges, np.int64).reshape(-1, 2)
     if frozen is not None:
         short = short[~(frozen[short[:, 0]] | frozen[short[:, 1]])]
     if not len(short):
@@ -115,6 +112,17 @@ def collapse_tiny_edges(
     F = remap[faces]
     ok = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
     return vertices[keep_v], F[ok], np.flatnonzero(ok)
+
+
+def needle_short_edges(vertices: np.ndarray, faces: np.ndarray, needles: np.ndarray, max_mm: float) -> np.ndarray:
+    """(k, 2): the shortest edge of each needle face, where it is shorter than ``max_mm``."""
+    tri = faces[needles]
+    t = vertices[tri]
+    lengths = np.linalg.norm(t - np.roll(t, -1, axis=1), axis=2)  # edge k runs from corner k to k + 1
+    k = np.argmin(lengths, axis=1)
+    short = lengths[np.arange(len(tri)), k] < max_mm
+    rows = np.flatnonzero(short)
+    return np.stack([tri[rows, k[rows]], tri[rows, (k[rows] + 1) % 3]], axis=1)
 
 
 def needle_faces(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.ndarray:
@@ -182,12 +190,14 @@ def _flip_needles(
 
 
 def repair_slivers(
-    vertices: np.ndarray, faces: np.ndarray, tol_mm: float, rounds: int = 4
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float, rounds: int = 12
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Remove edges shorter than ``tol_mm`` and faces thinner than ``tol_mm``, keeping the mesh manifold.
 
     Short edges are collapsed (:func:`collapse_tiny_edges`), needles have
-    their longest edge flipped; a few rounds, as one fix can expose another;
+    their longest edge flipped; up to ``rounds`` rounds, as one fix can expose
+    another (a row of nearly collinear vertices, as a union leaves where a
+    tilted face meets a flat one, takes a round per vertex or so);
     then the fins the collapses leave (:func:`back_to_back`) are dropped.
     Where a face the repair changed crosses another (a flip among nearly
     collinear vertices can fold a face through its neighbours), the repair
@@ -238,8 +248,16 @@ def repair_slivers(
 ROLLBACKS = 3
 
 
+#: A needle that flipping cannot remove (two needles that flip into each other, over a
+#: quad of nearly collinear corners) has its shortest edge merged instead, when that edge
+#: is shorter than this many times the repair's tolerance: a vertex moves by far less
+#: than a print shows (0.01 mm at the support stage's tolerance).
+NEEDLE_MERGE_FACTOR = 100.0
+
+
 def _repair_rounds(vertices, faces, tol_mm: float, rounds: int, frozen: np.ndarray | None):
     V, F, kept = np.array(vertices, dtype=np.float64), faces.copy(), np.arange(len(faces))
+    last = None
     for _ in range(rounds):
         before = F
         V, F, k = collapse_tiny_edges(V, F, tol_mm, frozen)
@@ -247,7 +265,19 @@ def _repair_rounds(vertices, faces, tol_mm: float, rounds: int, frozen: np.ndarr
             frozen = _carry(frozen, before[k], F, len(V))
         kept = kept[k]
         needles = needle_faces(V, F, tol_mm)
-        if not len(needles) or not _flip_needles(F, V, needles, tol_mm, frozen):
+        if not len(needles):
+            break
+        if last is not None and len(needles) >= last:  # flips go round in circles: merge instead
+            before = F
+            V, F, k = merge_edges(V, F, needle_short_edges(V, F, needles, NEEDLE_MERGE_FACTOR * tol_mm), frozen)
+            if frozen is not None:
+                frozen = _carry(frozen, before[k], F, len(V))
+            kept = kept[k]
+            needles = needle_faces(V, F, tol_mm)
+            if not len(needles):
+                break
+        last = len(needles)
+        if not _flip_needles(F, V, needles, tol_mm, frozen):
             break
     fin = back_to_back(F)
     if fin.any():

@@ -165,7 +165,7 @@ def tube(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np
     closed : bool
         The polyline is a loop: the last ring joins the first, no caps.
     """
-    from manifold3d import Manifold, Mesh64
+    from fabkit.meshops import manifold as m3
 
     X, Y, N, mitre, bend = path_frames(points, normals, closed)
     P = np.asarray(points, np.float64)
@@ -189,10 +189,10 @@ def tube(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np
     last = (m - 1) * q
     cap0 = np.column_stack([np.zeros(q - 2, np.int64), j, j + 1])
     cap1 = np.column_stack([np.full(q - 2, last), last + j + 1, last + j])
-    F = np.concatenate([side] if closed else [side, cap0, cap1]).astype(np.uint64)
-    out = Manifold(Mesh64(vert_properties=np.ascontiguousarray(V), tri_verts=np.ascontiguousarray(F)))
-    if out.status().name == "NoError" and out.volume() < 0:  # never for a counter-clockwise section
-        out = Manifold(Mesh64(vert_properties=np.ascontiguousarray(V), tri_verts=np.ascontiguousarray(F[:, ::-1])))
+    F = np.concatenate([side] if closed else [side, cap0, cap1])
+    out = m3.from_arrays(V, F)
+    if out.volume() < 0:  # never for a counter-clockwise section
+        out = m3.from_arrays(V, F[:, ::-1])
     return out
 
 
@@ -217,45 +217,30 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         manifold3d's status of the union ("NoError" when valid), or of the
         first part it refused.
     """
-    from manifold3d import Manifold, Mesh64, OpType
-
     from fabkit.fab.support_mesh import back_to_back, compact, repair_slivers
+    from fabkit.meshops import manifold as m3
 
     for p in parts:
-        if p.status().name != "NoError":
-            return None, None, None, p.status().name
+        if m3.status(p) != m3.OK:
+            return None, None, None, m3.status(p)
     operands = list(parts)
     base_id = None
     if vertices is not None:
-        base_id = int(Manifold.reserve_ids(1))
-        F = np.ascontiguousarray(faces, dtype=np.uint64)
-        base = Manifold(
-            Mesh64(
-                vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-                tri_verts=F,
-                face_id=np.arange(len(F), dtype=np.uint64),
-                run_index=np.array([0, 3 * len(F)], dtype=np.uint64),
-                run_original_id=np.array([base_id], dtype=np.uint32),
-            )
-        )
-        if base.status().name != "NoError":
-            return None, None, None, base.status().name
+        base_id = m3.reserve_ids(1)
+        base, status = m3.try_from_arrays(vertices, faces, face_ids=True, original_id=base_id)
+        if status != m3.OK:
+            return None, None, None, status
         operands.insert(0, base)
-    united = Manifold.batch_boolean(operands, OpType.Add) if len(operands) > 1 else operands[0]
-    united = united.simplify(CLEAN_MM)
-    status = united.status().name
-    if status != "NoError":
+    united = m3.simplify(m3.union(operands), CLEAN_MM)
+    status = m3.status(united)
+    if status != m3.OK:
         return None, None, None, status
-    mesh = united.to_mesh64()
-    V = np.asarray(mesh.vert_properties, np.float64)[:, :3].copy()
-    Fo = np.asarray(mesh.tri_verts, np.int64).reshape(-1, 3).copy()
-    run = np.asarray(mesh.run_index, np.int64) // 3
-    src = np.repeat(np.asarray(mesh.run_original_id, np.int64), np.diff(run))
+    mesh = m3.labelled_arrays(united)
+    V, Fo = mesh.vertices, mesh.faces
     out = np.full(len(Fo), part_label, np.int32)
     if base_id is not None:
-        mine = src == base_id
-        face_id = np.asarray(mesh.face_id, np.int64)
-        out[mine] = np.asarray(labels, np.int32)[face_id[mine]]
+        mine = mesh.source_id == base_id
+        out[mine] = np.asarray(labels, np.int32)[mesh.face_id[mine]]
     V, Fo, kept = repair_slivers(V, Fo, REPAIR_MM, rounds=SLIVER_ROUNDS)
     keep = ~back_to_back(Fo)  # the repair drops fins, but returns its input unchanged when it fails
     V, Fo = compact(V, Fo[keep])

@@ -34,7 +34,7 @@ def inward_thickness(
     points : (s, 3) float64, mm
         The sampled points.
     """
-    from fabkit.fab.solidify import to_manifold
+    from fabkit.meshops import manifold as m3
 
     V = np.asarray(vertices, np.float64)
     F = np.asarray(faces, np.int64)
@@ -50,10 +50,12 @@ def inward_thickness(
     Tp = T[pick]
     pts = Tp[:, 0] + (Tp[:, 1] - Tp[:, 0]) * r1[:, None] + (Tp[:, 2] - Tp[:, 0]) * r2[:, None]
     n = c[pick] / np.linalg.norm(c[pick], axis=1)[:, None]
-    m = to_manifold(V, F)
+    out = np.full(samples, np.inf)
+    m, status = m3.try_from_arrays(V, F, precision="float32")
+    if status != m3.OK:  # not a closed solid: no ray leaves it
+        return out, pts
     scale = float(np.abs(V).max()) if len(V) else 1.0
     eps = 1e-5 * max(scale, 1.0)  # above float32 rounding of the manifold's vertices
-    out = np.full(samples, np.inf)
     for k in range(samples):
         o = pts[k] - eps * n[k]
         hits = m.ray_cast(o, pts[k] - max_mm * n[k])

@@ -162,7 +162,7 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
             cmd += ["--filament-diameter", f"{material['filament_mm']:g}"]
         cmd.append(str(model))
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=SLICER_TIMEOUT_S, cwd=tmp)
+            proc = subprocess.run(cmd, capture_output=True, encoding="utf-8", errors="replace", timeout=SLICER_TIMEOUT_S, cwd=tmp)
         except subprocess.TimeoutExpired:
             return {"ok": False, "timed_out": True, "error": f"prusa-slicer took longer than {SLICER_TIMEOUT_S} s"}
         if proc.returncode != 0 or not out.exists():

@@ -69,11 +69,11 @@ def check_solid(pm: PrintMesh, printer: dict) -> Finding:
 
 def _body_overlaps(pm: PrintMesh) -> list[tuple[int, int, float, np.ndarray]]:
     """Pairs of bodies whose solids overlap: (a, b, volume mm^3, centre (3,) mm)."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     if pm.manifold is None or pm.n_bodies < 2:
         return []
-    parts = pm.manifold.decompose()
+    parts = m3.shells(pm.manifold)
     out = []
     boxes = [np.array(p.bounding_box()).reshape(2, 3) for p in parts]
     for a in range(len(parts)):
@@ -82,8 +82,8 @@ def _body_overlaps(pm: PrintMesh) -> list[tuple[int, int, float, np.ndarray]]:
             hi = np.minimum(boxes[a][1], boxes[b][1])
             if np.any(hi <= lo):
                 continue
-            common = m3.Manifold.batch_boolean([parts[a], parts[b]], m3.OpType.Intersect)
-            vol = float(common.volume())
+            common = m3.intersection([parts[a], parts[b]])
+            vol = float(common.volume()) if m3.status(common) == m3.OK else 0.0
             if vol > 1e-6:
                 box = np.array(common.bounding_box()).reshape(2, 3)
                 out.append((a, b, vol, box.mean(axis=0)))

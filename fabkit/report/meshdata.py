@@ -167,16 +167,12 @@ class PrintMesh:
     @cached_property
     def manifold(self):
         """A ``manifold3d.Manifold``, or None when the mesh is not a closed manifold."""
-        import manifold3d as m3
+        from fabkit.meshops import manifold as m3
 
         if not self.is_closed or self.signed_volume <= 0:
             return None
-        mesh = m3.Mesh(
-            vert_properties=np.ascontiguousarray(self.vertices, dtype=np.float32),
-            tri_verts=np.ascontiguousarray(self.faces, dtype=np.uint32),
-        )
-        man = m3.Manifold(mesh)
-        if man.status() != m3.Error.NoError or man.is_empty():
+        man, status = m3.try_from_arrays(self.vertices, self.faces, precision="float32")
+        if status != m3.OK or man.is_empty():
             return None
         return man
 

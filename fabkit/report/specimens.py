@@ -23,16 +23,15 @@ import numpy as np
 
 
 def _arrays(man) -> tuple[np.ndarray, np.ndarray]:
-    mesh = man.to_mesh()
-    v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    f = np.asarray(mesh.tri_verts, dtype=np.int64)
-    return v, f
+    from fabkit.meshops import manifold as m3
+
+    return m3.to_arrays(man, precision="float32")
 
 
 def _cube(size, at=(0.0, 0.0, 0.0)):
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    return m3.Manifold.cube(tuple(float(s) for s in size)).translate(tuple(float(a) for a in at))
+    return m3.cube(size).translate(tuple(float(a) for a in at))
 
 
 def box(size=(20.0, 20.0, 20.0)) -> tuple[np.ndarray, np.ndarray]:
@@ -42,9 +41,9 @@ def box(size=(20.0, 20.0, 20.0)) -> tuple[np.ndarray, np.ndarray]:
 
 def cylinder(radius: float = 10.0, height: float = 20.0, segments: int = 64) -> tuple[np.ndarray, np.ndarray]:
     """A closed cylinder standing on the bed around the z axis."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    return _arrays(m3.Manifold.cylinder(height, radius, radius, segments))
+    return _arrays(m3.cylinder(height, radius, radius, segments))
 
 
 def open_box(size=(20.0, 20.0, 20.0)) -> tuple[np.ndarray, np.ndarray]:
@@ -64,29 +63,29 @@ def overlapping(size: float = 20.0, shift: float = 10.0) -> tuple[np.ndarray, np
 
 def thin_wall(wall: float = 0.3, length: float = 30.0, height: float = 20.0) -> tuple[np.ndarray, np.ndarray]:
     """A ``wall`` mm thick wall standing on a 30 x 10 x 3 mm base (one body)."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     base = _cube((length, 10.0, 3.0))
     fin = _cube((length, wall, height), at=(0.0, 5.0 - wall / 2, 2.0))
-    return _arrays(m3.Manifold.batch_boolean([base, fin], m3.OpType.Add))
+    return _arrays(m3.union([base, fin]))
 
 
 def floating_part(gap: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
     """A 20 mm box on the bed and a 10 mm box hovering ``gap`` mm above it (two bodies)."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     low = _cube((20.0, 20.0, 20.0))
     high = _cube((10.0, 10.0, 10.0), at=(5.0, 5.0, 20.0 + gap))
-    return _arrays(m3.Manifold.compose([low, high]))
+    return _arrays(m3.compose([low, high]))
 
 
 def mushroom(stem_radius: float = 4.0, stem_height: float = 20.0, cap_radius: float = 15.0, cap_height: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
     """A stem with a flat, wide cap on top: the cap's underside hangs in the air."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    stem = m3.Manifold.cylinder(stem_height + 0.5, stem_radius, stem_radius, 48)
-    cap = m3.Manifold.cylinder(cap_height, cap_radius, cap_radius, 96).translate((0.0, 0.0, stem_height))
-    return _arrays(m3.Manifold.batch_boolean([stem, cap], m3.OpType.Add))
+    stem = m3.cylinder(stem_height + 0.5, stem_radius, stem_radius, 48)
+    cap = m3.cylinder(cap_height, cap_radius, cap_radius, 96).translate((0.0, 0.0, stem_height))
+    return _arrays(m3.union([stem, cap]))
 
 
 def lifted(vertices: np.ndarray, faces: np.ndarray, dz: float = 3.0) -> tuple[np.ndarray, np.ndarray]:

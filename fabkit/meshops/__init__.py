@@ -1,0 +1,1 @@
+"""Mesh operations that several stages share."""
