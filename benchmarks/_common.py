@@ -55,9 +55,9 @@ def revision() -> str:
 
     root = Path(__file__).resolve().parent.parent
     try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10).stdout.strip()
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, encoding="utf-8", errors="replace", timeout=10).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--", "fabkit"], cwd=root, capture_output=True, text=True, timeout=10
+            ["git", "status", "--porcelain", "--", "fabkit"], cwd=root, capture_output=True, encoding="utf-8", errors="replace", timeout=10
         ).stdout.split("\n")
     except (OSError, subprocess.SubprocessError):
         return "unknown revision"

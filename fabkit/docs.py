@@ -31,7 +31,7 @@ def _type_name(annotation: Any) -> str:
         return f"list of {_type_name(args[0])}" if args else "list"
     if origin is typing.Annotated:
         return _type_name(get_args(annotation)[0])
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+    if _is_model(annotation):
         return "section"
     return getattr(annotation, "__name__", str(annotation))
 
@@ -45,14 +45,19 @@ def _default(field) -> str:
     return f"`{json.dumps(value)}`"
 
 
+def _is_model(annotation) -> bool:
+    """Whether ``annotation`` is a pydantic model class (``list[float]`` passes ``isinstance(_, type)`` on Python 3.10)."""
+    return isinstance(annotation, type) and get_origin(annotation) is None and issubclass(annotation, BaseModel)
+
+
 def _rows(model: type[BaseModel], prefix: str) -> list[str]:
     rows = []
     for name, field in model.model_fields.items():
         ann = field.annotation
-        sub = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+        sub = ann if _is_model(ann) else None
         if sub is None:
             for arg in get_args(ann):
-                if isinstance(arg, type) and issubclass(arg, BaseModel):
+                if _is_model(arg):
                     sub = arg
         desc = (field.description or "").replace("|", "\\|").replace("\n", " ")
         if sub is not None and get_origin(ann) is None:

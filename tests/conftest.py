@@ -27,6 +27,7 @@ embed: {seed: 0}
 thicken: {size_mm: 40, thickness_mm: 1.6}
 simplify: {max_faces: 20000}
 support: {base: plate}
+validate: {renders: false}
 """
 
 
@@ -36,3 +37,8 @@ def tiny_recipe(tmp_path) -> Path:
     path = tmp_path / "tiny.yaml"
     path.write_text(TINY_PSEUDOSPHERE)
     return path
+
+
+def pytest_collection_modifyitems(config, items):
+    """The fast tests run first, then those marked slow (real builds, slicing): a plain ``pytest`` fails early."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is not None)

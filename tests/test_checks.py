@@ -104,16 +104,15 @@ def test_mushroom_fails_overhang_only_with_the_cap_underside_area():
 
 
 def test_overhang_limit_separates_a_steep_from_a_gentle_slope():
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     # a wedge: one face tilted 60 deg from vertical (normal 60 deg below horizontal would be 30 deg)
     def wedge(angle_from_vertical):
         h = 10.0
         run = h * np.tan(np.radians(angle_from_vertical))
         pts = np.array([[0, 0], [10, 0], [10 + run, h], [0, h]], float)
-        prism = m3.Manifold.extrude(m3.CrossSection([pts]), 10.0).rotate((90.0, 0.0, 0.0)).translate((0, 10.0, 0))
-        mesh = prism.to_mesh()
-        return np.asarray(mesh.vert_properties)[:, :3].astype(float), np.asarray(mesh.tri_verts).astype(np.int64)
+        prism = m3.cross_section([pts]).extrude(10.0).rotate((90.0, 0.0, 0.0)).translate((0, 10.0, 0))
+        return m3.to_arrays(prism, precision="float32")
 
     steep, _ = statuses(*wedge(60.0))
     gentle, _ = statuses(*wedge(30.0))
@@ -199,12 +198,12 @@ def test_checks_do_not_mutate_their_input():
 
 
 def test_island_regions_in_holes_and_among_many():
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     from fabkit.report.check_layers import unsupported_regions
 
     def disk(r, at=(0.0, 0.0)):
-        return m3.CrossSection.circle(r, 64).translate(at)
+        return m3.circle(r, 64).translate(at)
 
     annulus = disk(10.0) - disk(6.0)
     centre = disk(2.0)
@@ -217,22 +216,21 @@ def test_island_regions_in_holes_and_among_many():
     assert unsupported_regions(layer, layer) == []
     # 400 posts, one of them missing below
     posts = [disk(0.5, (3.0 * i, 3.0 * j)) for i in range(20) for j in range(20)]
-    layer = m3.CrossSection.batch_boolean(posts, m3.OpType.Add)
-    below = m3.CrossSection.batch_boolean(posts[:137] + posts[138:], m3.OpType.Add)
+    layer = m3.union_2d(posts)
+    below = m3.union_2d(posts[:137] + posts[138:])
     out = unsupported_regions(layer, below)
     assert len(out) == 1
     np.testing.assert_allclose(out[0].bounds(), posts[137].bounds(), atol=1e-9)
 
 
 def test_region_layers_count_every_post_in_every_layer():
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
     from fabkit.report.check_material import REGION_OVERHEAD_S
 
-    posts = [m3.Manifold.cylinder(20.0, 0.5, 0.5, 16).translate((4.0 * i, 4.0 * j, 0.0)) for i in range(5) for j in range(5)]
-    man = m3.Manifold.batch_boolean(posts + [m3.Manifold.cylinder(5.0, 3.0, 3.0, 32).translate((40.0, 0.0, 0.0))], m3.OpType.Add)
-    mesh = man.to_mesh()
-    pm = PrintMesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+    posts = [m3.cylinder(20.0, 0.5, 0.5, 16).translate((4.0 * i, 4.0 * j, 0.0)) for i in range(5) for j in range(5)]
+    man = m3.union(posts + [m3.cylinder(5.0, 3.0, 3.0, 32).translate((40.0, 0.0, 0.0))])
+    pm = PrintMesh(*m3.to_arrays(man, precision="float32"))
     checks, run = statuses(pm.vertices, pm.faces)
     assert checks["islands"]["region_layers"] == 25 * 100 + 25  # 25 posts x 100 layers, the stub x 25 layers
     one, _ = statuses(*S.cylinder(10.0, 20.0))
@@ -247,12 +245,11 @@ def test_region_layers_count_every_post_in_every_layer():
 
 @pytest.mark.parametrize("side, status", [(1.0, "warn"), (4.0, "fail")])
 def test_a_small_ledge_warns_and_a_large_one_fails(side, status):
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    body = m3.Manifold.cube((20.0, 20.0, 10.0))
-    ledge = m3.Manifold.cube((side, side, 1.0)).translate((20.0 - 0.5, 8.0, 5.0))  # sticks out of the +x wall
-    mesh = m3.Manifold.batch_boolean([body, ledge], m3.OpType.Add).to_mesh()
-    checks, _ = statuses(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+    body = m3.cube((20.0, 20.0, 10.0))
+    ledge = m3.cube((side, side, 1.0)).translate((20.0 - 0.5, 8.0, 5.0))  # sticks out of the +x wall
+    checks, _ = statuses(*m3.to_arrays(m3.union([body, ledge]), precision="float32"))
     over = checks["overhang"]
     assert over["status"] == status
     np.testing.assert_allclose(over["value"], (side - 0.5) * side, rtol=1e-6)  # the ledge's underside outside the wall
@@ -261,11 +258,9 @@ def test_a_small_ledge_warns_and_a_large_one_fails(side, status):
 
 
 def _mutilated_sphere():
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    mesh = m3.Manifold.sphere(10.0, 48).translate((0.0, 0.0, 10.0)).to_mesh()
-    v = np.asarray(mesh.vert_properties)[:, :3].astype(float)
-    f = np.asarray(mesh.tri_verts).astype(np.int64)
+    v, f = m3.to_arrays(m3.sphere(10.0, 48).translate((0.0, 0.0, 10.0)), precision="float32")
     keep = np.ones(len(f), dtype=bool)
     keep[::97] = False  # scattered holes
     g = f[keep].copy()

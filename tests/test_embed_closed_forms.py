@@ -75,6 +75,7 @@ def test_spherical_cap_embeds_on_the_unit_sphere():
     np.testing.assert_allclose(np.linalg.norm(x - centre, axis=1), 1.0, rtol=0.03)
 
 
+@pytest.mark.slow  # the settle under gravity runs to the energy's minimum
 def test_annulus_hangs_from_its_pinned_inner_ring():
     m = generate(annulus.Section(inner_radius=0.5, outer_radius=1.3, edge_length=0.12))
     pins = select_pins(m, ["boundary_inner"])
@@ -86,6 +87,7 @@ def test_annulus_hangs_from_its_pinned_inner_ring():
     assert e.info["residual_rms"] <= 2e-3
 
 
+@pytest.mark.slow  # the settle under gravity runs to the energy's minimum
 def test_disk_hung_from_its_centre_hangs_below_it():
     """Gravity with a pinned centre: the rim ends well below the centre, the lengths still within tolerance.
 
@@ -160,7 +162,11 @@ def test_same_seed_same_positions_bit_for_bit():
     assert np.array_equal(a.positions, b.positions)
     c = embed(m, EmbedOptions(seed=6))
     assert not np.array_equal(a.positions, c.positions)
-    # settling under gravity (the preconditioned L-BFGS) too
+
+
+@pytest.mark.slow  # the settle under gravity runs to the energy's minimum
+def test_same_seed_same_hanging_positions_bit_for_bit():
+    """Settling under gravity (the preconditioned L-BFGS) is as deterministic."""
     small = generate(disk.Section(radius=1.0, edge_length=0.2))
     hung = [embed(small, EmbedOptions(seed=5, gravity=0.005, pins=["centre"])) for _ in range(2)]
     assert hung[0].info["iterations"] > 0

@@ -12,6 +12,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
+pytestmark = pytest.mark.slow  # the one real build and slice; CI runs it after the fast set
+
 
 @pytest.fixture(scope="module")
 def pseudosphere(tmp_path_factory):

@@ -20,12 +20,10 @@ slicer = pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-
 @pytest.fixture(scope="module")
 def labelled():
     """A block with a peg on top: label 0 the block's faces, 1 the peg's."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    man = m.Manifold.cube((20, 20, 10)) + m.Manifold.cylinder(10, 5, 5, 32).translate((10, 10, 10))
-    me = man.to_mesh()
-    V = np.asarray(me.vert_properties, np.float64)[:, :3]
-    F = np.asarray(me.tri_verts, np.int64)
+    man = m3.cube((20, 20, 10)) + m3.cylinder(10, 5, 5, 32).translate((10, 10, 10))
+    V, F = m3.to_arrays(man, precision="float32")
     labels = (V[F].mean(axis=1)[:, 2] > 10).astype(np.int32)
     return V, F, labels, man.volume()
 
@@ -132,16 +130,14 @@ def test_paint_codes_of_many_extruders():
 @slicer
 def test_supported_print_keeps_its_regions(tmp_path):
     """The support stage's output (model regions, base, struts) as 3MF: one manifold part, four colours."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     from fabkit.fab.support import StandOptions, stand
     from fabkit.mesh import Solid
 
-    cap = m.Manifold.cylinder(2, 8, 8, 32).translate((0, 0, 6))
-    stem = m.Manifold.cylinder(7, 2.5, 2.5, 24)
-    me = (cap + stem).to_mesh()
-    V = np.asarray(me.vert_properties, np.float64)[:, :3]
-    F = np.asarray(me.tri_verts, np.int64)
+    cap = m3.cylinder(2, 8, 8, 32).translate((0, 0, 6))
+    stem = m3.cylinder(7, 2.5, 2.5, 24)
+    V, F = m3.to_arrays(cap + stem, precision="float32")
     labels = (V[F].mean(axis=1)[:, 2] > 6.5).astype(np.int32)
     s = stand(Solid(V, F, labels, {"label_names": ["stem", "cap"]}), StandOptions(base="plate", orient="none"))
     names = s.info["label_names"]

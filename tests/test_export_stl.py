@@ -13,15 +13,16 @@ from fabkit.io.stl import HEADER, parse_stl, read_stl, stl_bytes
 
 
 def _mesh(man):
-    me = man.to_mesh()
-    return np.asarray(me.vert_properties, np.float64)[:, :3], np.asarray(me.tri_verts, np.int64)
+    from fabkit.meshops import manifold as m3
+
+    return m3.to_arrays(man, precision="float32")
 
 
 @pytest.fixture
 def cube_and_sphere():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    return m.Manifold.cube((10, 10, 10)) + m.Manifold.sphere(4, 24).translate((10, 10, 10))
+    return m3.cube((10, 10, 10)) + m3.sphere(4, 24).translate((10, 10, 10))
 
 
 def test_tetrahedron_bytes_match_the_format():

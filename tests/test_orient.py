@@ -21,8 +21,9 @@ from fabkit.fab.orient import (
 
 
 def _mesh(man):
-    me = man.to_mesh()
-    return np.asarray(me.vert_properties, np.float64)[:, :3], np.asarray(me.tri_verts, np.int64)
+    from fabkit.meshops import manifold as m3
+
+    return m3.to_arrays(man, precision="float32")
 
 
 angles = st.tuples(*[st.floats(-179, 179, allow_nan=False)] * 3)
@@ -61,9 +62,9 @@ def test_fibonacci_directions_are_unit_and_spread():
 
 
 def test_cube_figures():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    V, F = _mesh(m.Manifold.cube((10, 20, 30)))
+    V, F = _mesh(m3.cube((10, 20, 30)))
     f = figures(V, F, 45.0)
     assert f.overhang_area_mm2 == pytest.approx(0.0)
     assert f.contact_area_mm2 == pytest.approx(200.0)
@@ -78,11 +79,11 @@ def test_cube_figures():
 
 
 def test_overhang_of_a_mushroom_is_the_cap_annulus():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     n = 64
-    cap = m.Manifold.cylinder(4, 15, 15, n).translate((0, 0, 12))
-    stem = m.Manifold.cylinder(13, 4, 4, n)
+    cap = m3.cylinder(4, 15, 15, n).translate((0, 0, 12))
+    stem = m3.cylinder(13, 4, 4, n)
     V, F = _mesh(cap + stem)
     polygon = 0.5 * n * np.sin(2 * np.pi / n)  # area of the unit n-gon
     f = figures(V, F, 45.0)
@@ -91,9 +92,9 @@ def test_overhang_of_a_mushroom_is_the_cap_annulus():
 
 
 def test_scores_match_figures_for_each_direction():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    V, F = _mesh(m.Manifold.cube((10, 20, 30)) + m.Manifold.sphere(6, 24).translate((5, 10, 30)))
+    V, F = _mesh(m3.cube((10, 20, 30)) + m3.sphere(6, 24).translate((5, 10, 30)))
     D = candidate_directions(V, n_sphere=20)
     over, cont, _ = score_directions(V, F, D, 45.0)
     for k in range(0, len(D), 7):
@@ -103,10 +104,10 @@ def test_scores_match_figures_for_each_direction():
 
 
 def test_auto_turns_a_mushroom_onto_its_cap():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    cap = m.Manifold.cylinder(4, 15, 15, 48).translate((0, 0, 12))
-    stem = m.Manifold.cylinder(13, 4, 4, 32)
+    cap = m3.cylinder(4, 15, 15, 48).translate((0, 0, 12))
+    stem = m3.cylinder(13, 4, 4, 32)
     # tilt it so that no candidate is the identity by luck
     man = (cap + stem).rotate((20, -35, 10))
     V, F = _mesh(man)
@@ -118,26 +119,26 @@ def test_auto_turns_a_mushroom_onto_its_cap():
 
 
 def test_auto_lays_a_half_cylinder_on_its_flat_face():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    cyl = m.Manifold.cylinder(40, 10, 10, 64).rotate((0, 90, 0))  # axis along x
-    half = cyl ^ m.Manifold.cube((100, 100, 100)).translate((-50, -50, 0))  # flat face at z = 0, round side up
+    cyl = m3.cylinder(40, 10, 10, 64).rotate((0, 90, 0))  # axis along x
+    half = cyl ^ m3.cube((100, 100, 100)).translate((-50, -50, 0))  # flat face at z = 0, round side up
     V, F = _mesh(half.rotate((180, 0, 0)))  # now flat side up, resting on the curve
     R = auto_orientation(V, F, 45.0)
     np.testing.assert_allclose(R @ [0, 0, 1], [0, 0, -1], atol=1e-6)
 
 
 def test_auto_leaves_a_well_standing_model_alone():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    V, F = _mesh(m.Manifold.cube((10, 10, 10)))
+    V, F = _mesh(m3.cube((10, 10, 10)))
     np.testing.assert_allclose(auto_orientation(V, F, 45.0), np.eye(3))
 
 
 def test_flat_directions_lie_along_the_thinnest_width():
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    slab = m.Manifold.cube((40, 30, 3), True).rotate((30, 20, 0))
+    slab = m3.cube((40, 30, 3), True).rotate((30, 20, 0))
     V, F = _mesh(slab)
     D = flat_directions(V)
     n = rotation_from_euler_deg([30, 20, 0]) @ [0, 0, 1]  # the slab's thin axis

@@ -17,9 +17,9 @@ from fabkit.stages import support as stage
 
 
 def _solid(man, labels_by_z: float | None = None, names=None) -> Solid:
-    me = man.to_mesh()
-    V = np.asarray(me.vert_properties, np.float64)[:, :3]
-    F = np.asarray(me.tri_verts, np.int64)
+    from fabkit.meshops import manifold as m3
+
+    V, F = m3.to_arrays(man, precision="float32")
     labels = None
     if labels_by_z is not None:
         labels = (V[F].mean(axis=1)[:, 2] > labels_by_z).astype(np.int32)
@@ -30,20 +30,20 @@ def _solid(man, labels_by_z: float | None = None, names=None) -> Solid:
 @pytest.fixture(scope="module")
 def mushroom() -> Solid:
     """A cap (radius 15, 4 high) on a stem (radius 4, 12 high): the cap's underside overhangs."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    cap = m.Manifold.cylinder(4, 15, 15, 48).translate((0, 0, 12))
-    stem = m.Manifold.cylinder(13, 4, 4, 32)
+    cap = m3.cylinder(4, 15, 15, 48).translate((0, 0, 12))
+    stem = m3.cylinder(13, 4, 4, 32)
     return _solid(cap + stem, labels_by_z=12.5, names=["stem", "cap"])
 
 
 @pytest.fixture(scope="module")
 def tube() -> Solid:
     """A tube (radii 10 and 8, 20 high) flaring to radius 14 at the top: stands on its rim."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    outer = m.Manifold.cylinder(20, 10, 14, 48)
-    inner = m.Manifold.cylinder(20.2, 8, 12.1, 48).translate((0, 0, -0.1))
+    outer = m3.cylinder(20, 10, 14, 48)
+    inner = m3.cylinder(20.2, 8, 12.1, 48).translate((0, 0, -0.1))
     return _solid(outer - inner)
 
 
@@ -53,13 +53,10 @@ def check_body(s: Solid, self_intersections: bool = False) -> "object":
     The self-intersection test is optional: it takes seconds on meshes with
     long thin triangles (plates, struts).
     """
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    man = m.Manifold(
-        m.Mesh(vert_properties=s.vertices.astype(np.float32), tri_verts=s.faces.astype(np.uint32))
-    )
-    assert man.status() == m.Error.NoError
-    assert len(man.decompose()) == 1
+    man = m3.from_arrays(s.vertices, s.faces, precision="float32")  # raises unless it is a closed manifold
+    assert len(m3.shells(man)) == 1
     assert s.vertices[:, 2].min() == 0.0
     # an STL stores float32: no two vertices may weld together there
     assert len(np.unique(s.vertices.astype(np.float32), axis=0)) == len(s.vertices)
@@ -221,11 +218,11 @@ def test_open_mesh_is_refused():
 
 def test_local_minimum_gets_a_strut():
     """A cone hanging tip-down over a plate: no face overhangs at 45 degrees, but the tip needs holding."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    cone = m.Manifold.cylinder(10, 0.0, 8.0, 32).translate((0, 0, 5))  # sides 38.7 degrees from vertical
-    block = m.Manifold.cube((4, 4, 30)).translate((20, -2, 0))
-    arm = m.Manifold.cube((24, 4, 3)).translate((0, -2, 14))
+    cone = m3.cylinder(10, 0.0, 8.0, 32).translate((0, 0, 5))  # sides 38.7 degrees from vertical
+    block = m3.cube((4, 4, 30)).translate((20, -2, 0))
+    arm = m3.cube((24, 4, 3)).translate((0, -2, 14))
     solid = _solid(cone + block + arm)
     lo, hi = solid.vertices.min(axis=0), solid.vertices.max(axis=0)
     tip_xy = -0.5 * (lo[:2] + hi[:2])  # the tip (0, 0) once the print is centred
@@ -238,21 +235,21 @@ def test_local_minimum_gets_a_strut():
 
 def _ruffled_disk():
     """A 2 mm thick disk of radius 30 whose height waves 5 times around: overhangs everywhere below."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     def ruffle(v):
         x, y, z = v
         r, th = np.hypot(x, y), np.arctan2(y, x)
         return (x, y, z + 8 * (r / 30) ** 2 * np.sin(5 * th))
 
-    return m.Manifold.cylinder(2, 30, 30, 96).refine_to_length(3.0).warp(ruffle)
+    return m3.cylinder(2, 30, 30, 96).refine_to_length(3.0).warp(ruffle)
 
 
 def test_struts_can_land_on_the_model():
     """A torus standing upright: the top arc's underside is held from the bottom arc."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
-    torus = m.Manifold.revolve(m.CrossSection.circle(3, 24).translate((12, 0)), 48).rotate((90, 0, 0))
+    torus = m3.revolve(m3.circle(3, 24).translate((12, 0)), 48).rotate((90, 0, 0))
     s = stand(_solid(torus), StandOptions(base="none", supports="auto", orient="none"))
     check_body(s)
     assert s.info["supports_landing"]["model"] > 0
@@ -311,14 +308,14 @@ def test_prusaslicer_slices_a_supported_print(tmp_path):
     import shutil
     import subprocess
 
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     from fabkit.io.stl import stl_bytes
 
     if shutil.which("prusa-slicer") is None:
         pytest.skip("prusa-slicer not installed")
-    cap = m.Manifold.cylinder(2, 8, 8, 32).translate((0, 0, 6))
-    stem = m.Manifold.cylinder(7, 2.5, 2.5, 24)
+    cap = m3.cylinder(2, 8, 8, 32).translate((0, 0, 6))
+    stem = m3.cylinder(7, 2.5, 2.5, 24)
     s = stand(_solid(cap + stem), StandOptions(base="plate", supports="auto", orient="none"))
     assert s.info["supports"] > 5
     stl, gcode = tmp_path / "mini.stl", tmp_path / "mini.gcode"
@@ -340,7 +337,7 @@ def test_prusaslicer_slices_a_supported_print(tmp_path):
 @pytest.mark.parametrize("z_top", [0.3, 1.0, 4.0, 20.0])
 def test_strut_profile_is_a_proper_outline(bottom, z_bottom, z_top):
     """Revolved, the outline is one solid whose volume matches Pappus' theorem."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     from fabkit.fab.struts import strut_profile, strut_solid
 
@@ -353,7 +350,7 @@ def test_strut_profile_is_a_proper_outline(bottom, z_bottom, z_top):
     assert signed > 0  # counter-clockwise
     cx = np.sum((x + np.roll(x, -1)) * (x * np.roll(y, -1) - np.roll(x, -1) * y)) / (6 * signed)
     solid = strut_solid(np.array([1.0, 2.0, z_top]), z_bottom, bottom, so)
-    assert solid.status() == m.Error.NoError and len(solid.decompose()) == 1
+    assert m3.status(solid) == m3.OK and len(m3.shells(solid)) == 1
     polygon = 0.5 * 64 * np.sin(2 * np.pi / 64) / np.pi  # 64-gon against the circle
     assert solid.volume() == pytest.approx(2 * np.pi * cx * signed * polygon, rel=2e-3)
     lo = solid.bounding_box()
@@ -501,7 +498,7 @@ def test_flat_lays_a_ruffled_disk_down():
 
 def test_bed_feet_are_kept_apart_so_their_union_has_no_slivers():
     """Feet that would touch in the bed's plane shrink; pillars that would touch lose the higher strut."""
-    from manifold3d import Manifold, OpType
+    from fabkit.meshops import manifold as m3
 
     from fabkit.fab.intersect import intersecting_pairs
     from fabkit.fab.struts import StrutOptions, strut_solid
@@ -523,24 +520,22 @@ def test_bed_feet_are_kept_apart_so_their_union_has_no_slivers():
     assert feet[(20.0, 0.0, 8.0)] == so.pillar_mm
     assert feet[(0.0, 0.0, 10.0)] + feet[(3.0, 0.0, 12.0)] <= 3.0 - 2 * FOOT_GAP_MM + 1e-9
     bed = [s for s in kept if s.bottom == "bed"]
-    united = Manifold.batch_boolean([strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm) for s in bed], OpType.Add)
-    mesh = united.to_mesh64()
-    V = np.asarray(mesh.vert_properties)[:, :3]
-    F = np.asarray(mesh.tri_verts, np.int64)
+    united = m3.union([strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm) for s in bed])
+    V, F = m3.to_arrays(united)
     assert len(intersecting_pairs(V, F)) == 0
-    assert len(united.decompose()) == 3  # three separate struts: the feet do not meet
+    assert len(m3.shells(united)) == 3  # three separate struts: the feet do not meet
 
 
 def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
     """A trough's lowest point must be held where it is: the strut leans onto the foot rather than moving off the tip."""
-    import manifold3d as m
+    from fabkit.meshops import manifold as m3
 
     from fabkit.fab.support_mesh import to_manifold
     from fabkit.report.check_layers import find_islands
 
-    slab = m.Manifold.cube((40, 40, 2), True).translate((0, 0, 16))
-    drip = m.Manifold.cylinder(3.0, 0.5, 2.0, 24).translate((12.8, 0.0, 12.5))  # blunt, just past the foot (radius 12)
-    model = _solid(slab + drip + m.Manifold.cylinder(4, 4, 4, 24).translate((0, 0, 14)))
+    slab = m3.cube((40, 40, 2), True).translate((0, 0, 16))
+    drip = m3.cylinder(3.0, 0.5, 2.0, 24).translate((12.8, 0.0, 12.5))  # blunt, just past the foot (radius 12)
+    model = _solid(slab + drip + m3.cylinder(4, 4, 4, 24).translate((0, 0, 14)))
     bo = BaseOptions(foot_diameter_mm=24.0, column_height_mm=10.0)
     so = StrutOptions(pillar_mm=2.0)
     s = stand(model, StandOptions(base="pedestal", supports="auto", orient="none", base_options=bo, strut_options=so))
@@ -553,7 +548,7 @@ def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
 
 def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
     """Each trough's lowest point keeps its strut: the second leans its foot clear of the first."""
-    from manifold3d import Manifold, OpType
+    from fabkit.meshops import manifold as m3
 
     from fabkit.fab.intersect import intersecting_pairs
     from fabkit.fab.struts import StrutOptions, strut_solid
@@ -570,13 +565,10 @@ def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
     run = np.linalg.norm(leaned.bottom_xy - leaned.top[:2])
     assert np.linalg.norm(leaned.bottom_xy) >= so.pillar_mm + FOOT_GAP_MM - 1e-9
     assert run <= MAX_LEAN * 10.5
-    united = Manifold.batch_boolean(
-        [strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy) for s in kept], OpType.Add
-    )
-    mesh = united.to_mesh64()
-    V = np.asarray(mesh.vert_properties)[:, :3]
-    F = np.asarray(mesh.tri_verts, np.int64)
-    assert united.status().name == "NoError" and len(intersecting_pairs(V, F)) == 0
+    united = m3.union([strut_solid(s.top, s.bottom_z, s.bottom, so, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy) for s in kept])
+    assert m3.status(united) == m3.OK
+    V, F = m3.to_arrays(united)
+    assert len(intersecting_pairs(V, F)) == 0
     bottom = V[:, 2] < 1e-9
     # the feet on the bed stay apart: the footprint is two discs, not one
     from scipy.sparse.csgraph import connected_components

@@ -125,19 +125,17 @@ def test_printer_overrides_reach_the_limits():
 
 def strutted_mushroom(struts: bool, strut_radius: float = 0.5):
     """Stem r 4, cap r 7 at z 20, and (optionally) 8 struts at r 6 under the cap, labelled 'supports'."""
-    import manifold3d as m3
+    from fabkit.meshops import manifold as m3
 
-    stem = m3.Manifold.cylinder(20.5, 4.0, 4.0, 48)
-    cap = m3.Manifold.cylinder(3.0, 7.0, 7.0, 96).translate((0.0, 0.0, 20.0))
-    model = m3.Manifold.batch_boolean([stem, cap], m3.OpType.Add)
+    stem = m3.cylinder(20.5, 4.0, 4.0, 48)
+    cap = m3.cylinder(3.0, 7.0, 7.0, 96).translate((0.0, 0.0, 20.0))
+    model = m3.union([stem, cap])
     parts = [model]
     if struts:
         for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-            parts.append(m3.Manifold.cylinder(20.2, strut_radius, strut_radius, 12).translate((6.0 * np.cos(a), 6.0 * np.sin(a), 0.0)))
-    united = m3.Manifold.batch_boolean(parts, m3.OpType.Add)
-    mesh = united.to_mesh()
-    v = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    f = np.asarray(mesh.tri_verts, dtype=np.int64)
+            parts.append(m3.cylinder(20.2, strut_radius, strut_radius, 12).translate((6.0 * np.cos(a), 6.0 * np.sin(a), 0.0)))
+    united = m3.union(parts)
+    v, f = m3.to_arrays(united, precision="float32")
     labels = np.zeros(len(f), dtype=np.int32)
     if struts:
         # strut faces: those within 0.6 mm of a strut axis (cap and stem faces are farther)

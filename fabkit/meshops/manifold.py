@@ -333,6 +333,19 @@ def cross_section(contours, fill: str = "positive"):
     return getattr(m3.CrossSection, fill)(polys)
 
 
+def circle(radius_mm: float, segments: int = 0):
+    """A circle about the origin as a CrossSection, a polygon of ``segments`` sides (0: the library's default)."""
+    return _lib().CrossSection.circle(float(radius_mm), int(segments))
+
+
+def union_2d(sections):
+    """The union of CrossSections in one batch."""
+    sections = list(sections)
+    if len(sections) == 1:
+        return sections[0]
+    return _lib().CrossSection.batch_boolean(sections, _op("Add"))
+
+
 def hull_2d(points: np.ndarray):
     """The convex hull of (k, 2) points, mm, as a CrossSection."""
     return _lib().CrossSection.hull_points(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2))
