@@ -601,3 +601,22 @@ def test_two_level_dips_apart_each_get_a_strut():
     flat = np.array(box.vertices) + (0.0, 0.0, 20.0)
     sp = support_points(flat, np.array(box.faces), StrutOptions(), rest_z_mm=None)
     assert (sp.kinds == 1).sum() <= 1
+
+
+def test_base_outline_has_no_spike_or_slit_a_micrometre_wide():
+    """The plate and the rim are extruded from an offset outline; a hair of it would print as a fin or a crack."""
+    from fabkit.fab.base import OPEN_MM, _outline
+    from fabkit.meshops import manifold as m3
+
+    square = np.array([(0, 0), (10, 0), (10, 10), (0, 10)], float)
+    spike = np.array([(10, 5.0), (15, 5.0), (15, 5.01), (10, 5.01)], float)  # 10 um wide
+    slit = np.array([(3, -1), (3.01, -1), (3.01, 6), (3, 6)], float)
+    with_spike = m3.cross_section([square, spike])
+    with_slit = m3.cross_section([square]) - m3.cross_section([slit])
+    opt = BaseOptions(base_margin_mm=0.0, circular_segments=64)
+    grown = _outline(with_spike, opt)
+    assert grown.bounds()[2] <= 10.0 + 2 * OPEN_MM  # the 5 mm spike is gone (a fillet of OPEN_MM stays at its root)
+    np.testing.assert_allclose(grown.area(), 100.0, rtol=1e-3)
+    closed = _outline(with_slit, opt)
+    assert len(closed.to_polygons()) == 1 and closed.area() == pytest.approx(100.0, rel=1e-3)  # the slit is shut
+    assert OPEN_MM < 0.1  # far below what a nozzle draws: the outline keeps its shape

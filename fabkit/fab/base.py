@@ -127,12 +127,29 @@ def _model_xy(model) -> np.ndarray:
     return m3.to_arrays(model, precision="float32")[0][:, :2]
 
 
+#: The base's outline is closed and opened by this much (grown and shrunk back,
+#: then shrunk and grown back), mm: a sliver of the offset outline (where the
+#: shadow nearly touches itself) would stand as a fin or a crack a micrometre wide.
+OPEN_MM = 0.05
+
+
+def _outline(shadow, opt: BaseOptions):
+    """The shadow grown by the margin, with no spike or slit narrower than twice :data:`OPEN_MM`."""
+    from fabkit.meshops import manifold as m3
+
+    seg = opt.circular_segments
+    out = m3.offset_round(shadow, opt.base_margin_mm + OPEN_MM, seg)
+    out = m3.offset_round(out, -2.0 * OPEN_MM, seg)
+    out = m3.offset_round(out, OPEN_MM, seg)
+    return out.simplify(CLEAN_MM)
+
+
 def _plate(model, opt: BaseOptions) -> BasePlan:
     from fabkit.meshops import manifold as m3
 
     ov = _overlap(opt)
     shadow = m3.hull_2d(_model_xy(model))
-    outline = m3.offset_round(shadow, opt.base_margin_mm, opt.circular_segments).simplify(CLEAN_MM)
+    outline = _outline(shadow, opt)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
@@ -153,7 +170,7 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
     )
     band = model ^ slab
     shadow = m3.cross_section(band.project().to_polygons(), "positive")
-    outline = m3.offset_round(shadow, opt.base_margin_mm, opt.circular_segments).simplify(CLEAN_MM)
+    outline = _outline(shadow, opt)
     part = outline.extrude(opt.base_height_mm)
     return BasePlan(
         lift_mm=opt.base_height_mm - ov,
