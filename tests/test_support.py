@@ -73,7 +73,7 @@ def check_body(s: Solid, self_intersections: bool = False) -> "object":
 
 @pytest.mark.parametrize("base", ["plate", "pedestal", "rim", "none"])
 def test_mushroom_gets_struts_and_stays_one_body(mushroom, base):
-    opts = StandOptions(base=base, supports="auto", orient="none")
+    opts = StandOptions(base=base, supports="struts", orient="none")
     s = stand(mushroom, opts)
     man = check_body(s)
     assert s.info["supports"] >= 10
@@ -94,12 +94,12 @@ def test_mushroom_gets_struts_and_stays_one_body(mushroom, base):
 @pytest.mark.slow
 @pytest.mark.parametrize("base", ["plate", "pedestal", "rim", "none"])
 def test_struts_and_base_do_not_self_intersect(mushroom, base):
-    s = stand(mushroom, StandOptions(base=base, supports="auto", orient="none"))
+    s = stand(mushroom, StandOptions(base=base, supports="struts", orient="none"))
     check_body(s, self_intersections=True)
 
 
 def test_struts_start_under_the_overhang_and_reach_down(mushroom):
-    s = stand(mushroom, StandOptions(base="none", supports="auto", orient="none"))
+    s = stand(mushroom, StandOptions(base="none", supports="struts", orient="none", strut_options=StrutOptions(tip_mm=0.4)))
     strut = s.face_labels == s.info["label_names"].index("supports")
     zs = s.vertices[s.faces[strut], 2]
     r = np.linalg.norm(s.vertices[s.faces[strut]][..., :2], axis=-1)
@@ -371,7 +371,7 @@ def test_inside_polygons_even_odd():
 def test_struts_beside_a_pedestal_foot_stay_clear_of_it(mushroom):
     """A foot on the bed must not share the pedestal foot's bottom plane: struts there move off it."""
     bo = BaseOptions(foot_diameter_mm=24.0)  # the cap (radius 15) reaches 3 mm past the foot
-    s = stand(mushroom, StandOptions(base="pedestal", supports="auto", orient="none", base_options=bo))
+    s = stand(mushroom, StandOptions(base="pedestal", supports="struts", orient="none", base_options=bo))
     check_body(s)
     assert s.info["supports_landing"]["bed"] > 0
     strut = s.face_labels == s.info["label_names"].index("supports")
@@ -538,7 +538,7 @@ def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
     model = _solid(slab + drip + m3.cylinder(4, 4, 4, 24).translate((0, 0, 14)))
     bo = BaseOptions(foot_diameter_mm=24.0, column_height_mm=10.0)
     so = StrutOptions(pillar_mm=2.0)
-    s = stand(model, StandOptions(base="pedestal", supports="auto", orient="none", base_options=bo, strut_options=so))
+    s = stand(model, StandOptions(base="pedestal", supports="struts", orient="none", base_options=bo, strut_options=so))
     check_body(s, self_intersections=True)
     V = s.vertices
     islands, _, _ = find_islands(to_manifold(V, s.faces), 0.2, float(V[:, 2].min()), float(V[:, 2].max()))

@@ -41,6 +41,7 @@ from fabkit.fab.orient import (
     rotation_from_euler_deg,
 )
 from fabkit.fab.struts import StrutOptions, strut_solid, support_points
+from fabkit.fab.trees import Tree, TreeOptions, plan_trees, tree_parts
 from fabkit.fab.support_mesh import float32_collisions, needle_faces, repair_slivers, to_manifold
 from fabkit.mesh import Solid
 
@@ -86,6 +87,7 @@ class StandOptions:
     orient: str | tuple = "auto"
     base_options: BaseOptions = field(default_factory=BaseOptions)
     strut_options: StrutOptions = field(default_factory=StrutOptions)
+    tree_options: TreeOptions = field(default_factory=TreeOptions)
 
 
 @dataclass(frozen=True)
@@ -317,17 +319,20 @@ def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, ste
     return None
 
 
-def _union(model, base_part, struts: list[Strut], options: StandOptions, overlap_mm: float, phase_deg: float):
+def _union(model, base_part, struts, options: StandOptions, overlap_mm: float, phase_deg: float):
     from fabkit.meshops import manifold as m3
 
     parts = [model] + ([base_part] if base_part is not None else [])
-    parts += [
-        strut_solid(
-            s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm,
-            phase_deg=phase_deg, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy,
-        )
-        for s in struts
-    ]
+    if isinstance(struts, Tree):
+        parts += tree_parts(struts, options.tree_options.segments, phase_deg=phase_deg)
+    else:
+        parts += [
+            strut_solid(
+                s.top, s.bottom_z, s.bottom, options.strut_options, overlap_mm,
+                phase_deg=phase_deg, foot_mm=s.foot_mm, bottom_xy=s.bottom_xy,
+            )
+            for s in struts
+        ]
     united = m3.union(parts)
     # Collapse the slivers the union leaves where struts cut faces (edges far
     # below print resolution), so that no two vertices meet in float32.
@@ -358,13 +363,14 @@ def _union_problem(vertices: np.ndarray, faces: np.ndarray) -> str | None:
 
 
 def _fill_pockets(united):
-    """The union without the air pockets a strut can seal against the model, if they are all tiny.
+    """The union without the air pockets and crumbs it can leave, if they are all tiny.
 
     A strut tip landing beside a ridge or in a fold can close off a pocket
-    of air far below print resolution (nanolitres); its shell would count as
-    a second body. When every body but one has negative volume (a pocket)
-    under ``POCKET_MM3``, the pockets are filled; anything else is left for
-    the bodies check.
+    of air far below print resolution (nanolitres), and where a branch
+    grazes the model the union can leave a crumb of a few cubic micrometres
+    apart; either shell would count as a second body. When one body holds
+    all but shells of under ``POCKET_MM3`` (pockets, negative, or crumbs),
+    those are dropped; anything else is left for the bodies check.
     """
     from fabkit.meshops import manifold as m3
 
@@ -373,11 +379,10 @@ def _fill_pockets(united):
     parts = m3.shells(united)
     if len(parts) < 2:
         return united
-    solids = [p for p in parts if p.volume() > 0]
-    pockets = [p for p in parts if p.volume() <= 0]
-    if len(solids) != 1 or max(-p.volume() for p in pockets) >= POCKET_MM3:
+    big = [p for p in parts if abs(p.volume()) >= POCKET_MM3]
+    if len(big) != 1 or big[0].volume() <= 0:
         return united
-    return solids[0]
+    return big[0]
 
 
 def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, base_label: int, strut_label: int):
@@ -444,8 +449,8 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         if progress is not None:
             progress.update(text, frac)
 
-    if options.supports not in ("auto", "none"):
-        raise ValueError(f"supports must be 'auto' or 'none', got {options.supports!r}")
+    if options.supports not in ("auto", "struts", "tree", "none"):
+        raise ValueError(f"supports must be 'auto', 'struts', 'tree' or 'none', got {options.supports!r}")
     so = options.strut_options
     V0 = np.asarray(solid.vertices, np.float64)
     F = np.asarray(solid.faces, np.int64)
@@ -474,12 +479,21 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         base_id = int(base_part.original_id())
 
     struts, dropped = [], 0
-    if options.supports == "auto":
+    tree = None
+    if options.supports == "struts":
         say("finding support points")
         struts, dropped = plan_struts(model, plan, V, F, options, progress)
+    elif options.supports in ("auto", "tree"):
+        say("finding support points")
+        rest = None if options.base == "pedestal" else plan.lift_mm
+        sp = support_points(V, F, so, rest, exclude=plan.contains)
+        tree = plan_trees(V, F, sp.points, model=model, ground=plan.contains, options=options.tree_options, progress=progress)
+        say(f"tree supports: {len(tree.tips)} tips")
+        struts = tree
+        dropped = sp.dropped
 
     overlap = plan.info.get("overlap_mm", 0.0)
-    segment = 360.0 / so.circular_segments
+    segment = 360.0 / (options.tree_options.segments if tree is not None else so.circular_segments)
     for attempt in range(UNION_ATTEMPTS):
         say(f"union of the model, base and {len(struts)} struts")
         united = _union(model, base_part, struts, options, overlap, phase_deg=segment * attempt / UNION_ATTEMPTS)
@@ -511,13 +525,20 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
     out_names = list(names) + (["base"] if base_id is not None else []) + (["supports"] if struts else [])
 
     after = figures(Vout, Fout, so.overhang_deg, floor_z=0.0)
-    tips = np.array([s.top for s in struts], dtype=np.float64).reshape(-1, 3) - np.array([0.0, 0.0, z_shift])
-    landing = {k: sum(s.bottom == k for s in struts) for k in ("bed", "base", "model")}
+    if tree is not None:
+        tips = tree.held - np.array([0.0, 0.0, z_shift])
+        landing = tree.landing()
+        n_supports = len(tree.held)
+    else:
+        tips = np.array([s.top for s in struts], dtype=np.float64).reshape(-1, 3) - np.array([0.0, 0.0, z_shift])
+        landing = {k: sum(s.bottom == k for s in struts) for k in ("bed", "base", "model")}
+        n_supports = len(struts)
     info = {
         **{k: v for k, v in solid.info.items() if k != "label_names"},
         "orientation": {"matrix": R.tolist(), "euler_deg": euler_deg_from_rotation(R)},
         "base": plan.info,
-        "supports": len(struts),
+        "supports": n_supports,
+        "contacts_mm": np.round(tips, 4).tolist(),
         "supports_landing": landing,
         "supports_dropped": int(dropped),
         "union_attempts": attempt + 1,

@@ -194,7 +194,8 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     halfway to each corner); a probe is held up when it lies on the bed
     (within half a layer of the lowest point: slicers drop the part onto the
     bed), when a ray cast straight down meets material within one layer, or
-    when a support strut (``pm.anchors``) reaches it (:func:`near_anchor`).
+    when a support's tip (``pm.anchors``) reaches it (:func:`near_anchor`).
+    The supports' own faces (``pm.strut_faces``) are not probed.
     Fails when one connected region of such faces is larger than
     :data:`~fabkit.report.limits.OVERHANG_REGION_FAIL_MM2`; smaller ones warn.
     """
@@ -203,7 +204,10 @@ def check_overhang(pm: PrintMesh, printer: dict) -> Finding:
     limit_deg = printer["overhang_deg"]
     layer = printer["layer_mm"]
     nz = pm.face_normals[:, 2]
-    steep = np.flatnonzero((nz < -np.sin(np.radians(limit_deg))) & (pm.face_areas > 0))
+    steep_mask = (nz < -np.sin(np.radians(limit_deg))) & (pm.face_areas > 0)
+    if pm.strut_faces is not None and len(pm.strut_faces):
+        steep_mask[pm.strut_faces] = False  # supports are built within their lean
+    steep = np.flatnonzero(steep_mask)
     z0 = pm.z_min
     if len(steep):
         tri = pm.triangles[steep]

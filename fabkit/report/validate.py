@@ -42,8 +42,11 @@ def print_mesh(solid) -> "PrintMesh":
     """The support stage's solid as a PrintMesh, strut vertices as anchors.
 
     Faces labelled ``supports`` (``solid.info["label_names"]``) are the
-    struts; their vertices hold up overhangs within reach, and their walls
-    are not held to ``min_wall_mm``.
+    supports: their walls are not held to ``min_wall_mm`` nor their faces
+    to the overhang limit (they are built to print: tips thin on purpose,
+    branches within their lean). What holds up an overhang are the points
+    where they touch the model (``solid.info["contacts_mm"]``; before those
+    were recorded, every vertex of a support).
     """
     from fabkit.report.meshdata import PrintMesh
 
@@ -51,7 +54,9 @@ def print_mesh(solid) -> "PrintMesh":
     anchors = strut_faces = None
     if "supports" in names:
         strut_faces = np.flatnonzero(solid.face_labels == names.index("supports"))
-        if len(strut_faces):
+        if "contacts_mm" in solid.info:
+            anchors = np.asarray(solid.info["contacts_mm"], np.float64).reshape(-1, 3)
+        elif len(strut_faces):
             anchors = solid.vertices[np.unique(solid.faces[strut_faces].ravel())]
     return PrintMesh(solid.vertices, solid.faces, name="print", anchors=anchors, strut_faces=strut_faces)
 

@@ -3,9 +3,11 @@
 The work is :func:`fabkit.fab.support.stand`; this module declares the recipe
 section and turns it into the options.
 
-Supports default to ``auto``: the STL then carries its own thin-tipped struts,
-so the print stands whatever the slicer's settings. Set ``supports: none`` to
-leave supports to the slicer (and switch them on there).
+Supports default to ``auto``, tree supports (:mod:`fabkit.fab.trees`): the STL
+then carries its own thin-tipped branches, so the print stands whatever the
+slicer's settings. ``struts`` puts a straight strut under every support
+point instead; ``none`` leaves supports to the slicer (and switch them on
+there).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 9
+VERSION = 10
 
 
 class Section(SectionModel):
@@ -49,24 +51,32 @@ class Section(SectionModel):
     column_height_mm: float = Field(
         10.0, ge=0, le=500, description="pedestal: gap between the foot's top and the model's lowest point, mm"
     )
-    supports: Literal["auto", "none"] = Field(
+    supports: Literal["auto", "tree", "struts", "none"] = Field(
         "auto",
-        description="'auto': thin-tipped struts as part of the print under overhangs and low points; "
-        "'none': leave supports to the slicer",
+        description="'auto' or 'tree': tree supports as part of the print, thin tips under overhangs and low points "
+        "on branches that merge on their way down to a few trunks on the bed or the base; 'struts': a straight "
+        "strut under every support point; 'none': leave supports to the slicer",
     )
     overhang_deg: float = Field(
         45.0, ge=0, lt=90, description="faces leaning further than this from the vertical, facing down, need support, degrees"
     )
-    tip_mm: float = Field(0.4, gt=0, le=5, description="strut tip diameter where it touches the model, mm")
+    tip_mm: float = Field(0.6, gt=0, le=5, description="diameter of a support's tip where it touches the model, mm")
+    branch_mm: float = Field(
+        1.0, gt=0, le=10, description="tree supports: branch diameter below a tip's head, mm (branches thicken as they descend and merge)"
+    )
+    trunk_mm: float = Field(3.5, gt=0, le=20, description="tree supports: largest branch diameter, mm")
+    branch_angle_deg: float = Field(
+        44.0, ge=0, lt=80, description="tree supports: steepest lean of a branch from the vertical, degrees"
+    )
     pillar_mm: float = Field(
-        2.0, gt=0, le=10, description="strut pillar diameter, mm; at least the wall so the pillar prints as solid as the model (1 mm pillars wobble on FDM)"
+        2.0, gt=0, le=10, description="struts: pillar diameter, mm; at least the wall so the pillar prints as solid as the model (1 mm pillars wobble on FDM)"
     )
     spacing_mm: float = Field(
-        4.0,
+        6.0,
         gt=0.5,
         le=100,
-        description="distance between struts under an overhang (one per cube of this side), mm; "
-        "validate counts an overhang within this reach of a strut as held",
+        description="distance between support tips under an overhang (one per cube of this side), mm; "
+        "validate counts an overhang within this reach of a tip as held",
     )
     max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 
@@ -81,6 +91,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     from fabkit.fab.base import BaseOptions
     from fabkit.fab.struts import StrutOptions
     from fabkit.fab.support import StandOptions, stand
+    from fabkit.fab.trees import TreeOptions
     from fabkit.mesh import Solid
 
     p = Section(**params) if not isinstance(params, Section) else params
@@ -102,6 +113,12 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
             pillar_mm=p.pillar_mm,
             spacing_mm=p.spacing_mm,
             max_struts=p.max_struts,
+        ),
+        tree_options=TreeOptions(
+            tip_mm=p.tip_mm,
+            branch_mm=p.branch_mm,
+            trunk_mm=max(p.trunk_mm, p.branch_mm),
+            angle_deg=p.branch_angle_deg,
         ),
     )
     solid = Solid.from_artifact(inputs["simplify"])
