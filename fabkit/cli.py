@@ -66,13 +66,14 @@ def cli() -> None:
 @click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a recipe key, e.g. --set thicken.thickness_mm=2.0 (repeatable; VALUE is read as YAML).")
 @click.option("-n", "--explain", "--dry-run", "explain", is_flag=True, help="Say per stage whether it would run and why; run nothing.")
 @click.option("--force", is_flag=True, help="Rerun every stage, cached or not.")
-@click.option("--until", metavar="STAGE", help="Stop after this stage (surface, embed, check, thicken, simplify, support, validate); nothing is published.")
+@click.option("--until", metavar="STAGE", help="Stop after this stage (surface, embed, check, thicken, simplify, support, validate, paper, crochet); nothing is published.")
 @click.option("-j", "--jobs", default=1, show_default=True, type=click.IntRange(1, 64), help="Build this many recipes at once, in separate processes.")
 @click.option("-q", "--quiet", is_flag=True, help="Print only errors and the final verdict line.")
 @click.option("--cache", "cache_dir", type=click.Path(file_okay=False), default=None, help="Cache folder [default: .fabkit-cache].")
 @click.option("--prints", "prints_dir", type=click.Path(file_okay=False), default=None, help="Output folder [default: prints].")
 def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, prints_dir) -> None:
-    """Build the print of each RECIPE (YAML) into prints/NAME/: NAME.stl, NAME.3mf, surface.ply, report.json, report.html.
+    """Build each RECIPE (YAML) into prints/NAME/: NAME.stl, NAME.3mf, surface.ply, report.json, report.html
+    (and, as its `make` key asks, NAME-paper.pdf/.svg, NAME-crochet.pdf/.txt).
 
     Only the stages whose inputs changed rerun; the rest come from the cache.
     """
@@ -141,7 +142,12 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
     if res.report is not None and not quiet:
         from fabkit.report.summary import print_summary
 
-        print_summary(console, res.report)
+        made = res.report.get("make", ["print"])
+        if "print" in made:
+            print_summary(console, res.report)
+        for target in made:
+            if target != "print" and (res.report.get(target) or {}).get("summary"):
+                console.print(f"  {target}: {res.report[target]['summary']}")
     if res.outputs and not quiet:
         where = res.outputs[0].parent
         state = "written" if res.published else "up to date"

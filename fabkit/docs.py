@@ -79,7 +79,7 @@ def reference() -> str:
     out = [BEGIN, ""]
     top = recipe_model()
     out += ["### Top level", "", "| key | type | default | meaning |", "|---|---|---|---|"]
-    for name in ("name", "face_budget"):
+    for name in ("name", "make", "face_budget"):
         f = top.model_fields[name]
         default = "file stem" if name == "name" else _default(f)
         out.append(f"| `{name}` | {_type_name(f.annotation)} | {default} | {f.description or ''} |")

@@ -26,17 +26,17 @@ if TYPE_CHECKING:
 MANIFEST = ".fabkit-build.json"
 
 
-def outputs_for(name: str) -> list[str]:
-    return [f"{name}.stl", f"{name}.3mf", "surface.ply", "report.html", "report.json"]
-
-
 def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path], dict, bool]:
-    """Write the print, the embedded surface and the report; returns (paths, report, whether anything was written)."""
+    """Write what the recipe's ``make`` targets produce and the report; returns (paths, report, whether anything was written).
+
+    ``print``: the STL, 3MF, the embedded surface, the renders and report.html;
+    ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.targets`),
+    named ``NAME-paper.pdf`` and so on; always report.json, last.
+    """
     folder = Path(folder)
     remove_stale_temporaries(folder)
     keys = {name: runner.plans[name].key for name in runner.order}
     manifest_path = folder / MANIFEST
-    expected = [folder / f for f in outputs_for(recipe.name)]
     try:
         manifest = json.loads(manifest_path.read_text())
         if manifest.get("keys") == keys and all((folder / f).exists() for f in manifest.get("files", [])):
@@ -45,6 +45,32 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
     except (OSError, ValueError):
         pass
 
+    files: list[tuple[str, bytes]] = []
+    images: dict[str, bytes] = {}
+    if "print" in recipe.make:
+        files, report, images = _print_outputs(recipe, runner)
+    else:
+        report = compose_plain_report(recipe, runner)
+    from fabkit.targets import target_outputs
+
+    extra, sections = target_outputs(recipe, runner)
+    files += extra
+    report.update(sections)
+    report["make"] = list(recipe.make)
+    if "print" in recipe.make:
+        from fabkit.report.html import render_html
+
+        files.append(("report.html", render_html(report, images).encode("utf-8")))
+    files.append(("report.json", (json.dumps(report, indent=2, sort_keys=True, default=_plain) + "\n").encode()))
+    for fname, data in files:
+        atomic_write_bytes(folder / fname, data)
+    names = [f for f, _ in files]
+    atomic_write_bytes(manifest_path, json.dumps({"keys": keys, "files": names}, indent=1).encode())
+    return [folder / f for f in names], report, True
+
+
+def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict, dict[str, bytes]]:
+    """The print's files (STL, 3MF, PLY, renders), its report and the renders by name."""
     surface = IntrinsicMesh.from_artifact(runner.artifact("surface"))
     embedding = Embedding.from_artifact(runner.artifact("embed"))
     final = Solid.from_artifact(runner.artifact("support"))
@@ -54,7 +80,6 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
     from fabkit.io.stl import stl_bytes
     from fabkit.io.threemf import threemf_bytes
     from fabkit.io.ply import surface_ply_bytes
-    from fabkit.report.html import render_html
 
     images = {k[len("png_"):]: bytes(v.tobytes()) for k, v in sorted(validate.arrays.items()) if k.startswith("png_")}
     label_names = final.info.get("label_names") or surface.label_names
@@ -72,13 +97,7 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
         ),
     ]
     files += [(f"{name}.png", data) for name, data in images.items()]
-    files.append(("report.html", render_html(report, images).encode("utf-8")))
-    files.append(("report.json", (json.dumps(report, indent=2, sort_keys=True, default=_plain) + "\n").encode()))
-    for fname, data in files:
-        atomic_write_bytes(folder / fname, data)
-    names = [f for f, _ in files]
-    atomic_write_bytes(manifest_path, json.dumps({"keys": keys, "files": names}, indent=1).encode())
-    return [folder / f for f in names], report, True
+    return files, report, images
 
 
 def remove_stale_temporaries(folder: Path) -> list[Path]:
@@ -99,6 +118,22 @@ def _plain(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     return str(obj)
+
+
+def compose_plain_report(recipe, runner) -> dict:
+    """report.json of a build that makes no print: the recipe, the surface when it was meshed, no checks."""
+    report: dict = {
+        "fabkit_version": __version__,
+        "recipe": {"name": recipe.name, "file": str(recipe.path) if recipe.path else None, "settings": recipe.dump()},
+        "checks": [],
+        "ok": True,
+    }
+    if "surface" in runner.plans:
+        surface = IntrinsicMesh.from_artifact(runner.artifact("surface"))
+        info = {k: v for k, v in surface.to_artifact().info.items() if not isinstance(v, list) or len(v) < 64}
+        info.update({"kind": recipe.surface.kind, "vertices": int(surface.n_vertices), "faces": int(len(surface.faces))})
+        report["surface"] = info
+    return report
 
 
 def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding, final: Solid, validate_info: dict) -> dict:

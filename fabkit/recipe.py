@@ -13,17 +13,17 @@ from __future__ import annotations
 import re
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
-from fabkit.stages import STAGE_NAMES
+from fabkit.stages import STAGE_NAMES, TARGETS
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-TOP_LEVEL_KEYS = ("name", "face_budget", *STAGE_NAMES)
+TOP_LEVEL_KEYS = ("name", "make", "face_budget", *STAGE_NAMES)
 
 
 def _field_name(section: str) -> str:
@@ -37,6 +37,15 @@ def recipe_model() -> type[BaseModel]:
 
     fields: dict[str, Any] = {
         "name": (str, Field(description="output folder prints/<name>/; default: the recipe file's stem")),
+        "make": (
+            list[Literal.__getitem__(tuple(TARGETS))],
+            Field(
+                default_factory=lambda: ["print"],
+                min_length=1,
+                description="what to make: print (STL, 3MF and report; every stage) and/or crochet (a crochet "
+                "pattern: the crochet stage only); a single name is a list of one",
+            ),
+        ),
         "face_budget": (
             int,
             Field(
@@ -237,6 +246,11 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         keypath, value = parse_override(text)
         apply_override(data, keypath, value, f"{source} (--set {text})")
     data.setdefault("name", Path(path).stem if path is not None else "recipe")
+    if isinstance(data.get("make"), str):
+        data["make"] = [data["make"]]
+    make = data.get("make")
+    if isinstance(make, list) and len(set(map(repr, make))) < len(make):
+        raise RecipeError(source, "make", f"{_short(make)}: expected each target once")
     name = data["name"]
     if not isinstance(name, str) or not NAME_RE.match(name) or ".." in name:
         raise RecipeError(
@@ -258,7 +272,10 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         raise _error_line(source, exc.errors()[0], data, model) from None
     recipe = Recipe(validated, Path(path) if path is not None else None)
     _check_across_sections(recipe, source)
-    _check_budget(recipe, source)
+    from fabkit.stages import stages_for
+
+    if "surface" in stages_for(recipe.make):  # a crochet pattern meshes nothing
+        _check_budget(recipe, source)
     return recipe
 
 

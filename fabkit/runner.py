@@ -5,7 +5,9 @@ order, the cache key (stage name, version, effective parameters, upstream
 artifacts' digests) and the reason it would run; ``execute`` walks the plan,
 loading cached artifacts (rebuilding any that fail their digest) and running
 the stages whose entry is missing; ``publish`` writes prints/NAME/ atomically
-from the artifacts. The cache is content-addressed: ``CACHE/<stage>/<key>.art``
+from the artifacts. Only the stages that the recipe's ``make`` targets need
+are planned (``make: [crochet]`` runs the crochet stage alone, ``paper``
+surface and paper). The cache is content-addressed: ``CACHE/<stage>/<key>.art``
 holds the artifact and ``<key>.json`` its digest, size and timing; a record
 per recipe (``CACHE/recipes/<name>.json``) remembers what was built last, so
 ``--explain`` can say *why* a stage reruns.
@@ -26,7 +28,7 @@ from fabkit.artifact import Artifact, atomic_write_bytes, canonical_json, load, 
 from fabkit.errors import CacheCorrupt, FabkitError, RecipeError, StageFailed
 from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
-from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES
+from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES, stages_for
 
 CACHE_DIR = Path(".fabkit-cache")
 PRINTS_DIR = Path("prints")
@@ -160,11 +162,14 @@ def _why(stage: str, params: dict, version: int, inputs: dict, last: dict) -> st
 
 
 def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None = None) -> list[StagePlan]:
-    """Per stage, its key and whether it must run, and why."""
+    """Per stage that the recipe's ``make`` targets need, its key and whether it must run, and why."""
     last = cache.last_record(recipe.name)
     plans: dict[str, StagePlan] = {}
     stop = STAGE_NAMES.index(until) + 1 if until else len(STAGES)
+    needed = set(stages_for(recipe.make))
     for spec in STAGES[:stop]:
+        if spec.name not in needed:
+            continue
         mod = spec.module
         params = mod.params(recipe)
         params = json.loads(canonical_json(params))
@@ -313,6 +318,10 @@ def build(
     if until is not None and until not in STAGE_NAMES:
         result.ok, result.exit_code = False, 2
         result.error = f"--until: {until!r}: expected one of: {', '.join(STAGE_NAMES)}"
+        return result
+    if until is not None and until not in stages_for(recipe.make):
+        result.ok, result.exit_code = False, 2
+        result.error = f"{recipe.path}: --until: {until!r}: make: {list(recipe.make)} does not build it; expected one of: {', '.join(stages_for(recipe.make))}"
         return result
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
     prints = Path(prints_dir) if prints_dir else PRINTS_DIR

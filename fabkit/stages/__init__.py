@@ -52,7 +52,26 @@ STAGES: tuple[StageSpec, ...] = (
         ("surface", "embed", "check", "thicken", "simplify", "support"),
         "check printability and render the report's pictures",
     ),
+    StageSpec("crochet", (), "write a round-by-round crochet pattern from the exact lengths of the surface's curves"),
 )
 
 STAGE_NAMES: tuple[str, ...] = tuple(s.name for s in STAGES)
 BY_NAME = {s.name: s for s in STAGES}
+
+#: ``make`` targets -> the stages whose artifacts they publish; the stages those need run too.
+TARGETS: dict[str, tuple[str, ...]] = {
+    "print": ("validate",),
+    "crochet": ("crochet",),
+}
+
+
+def stages_for(targets) -> tuple[str, ...]:
+    """The stages the ``make`` targets need, in pipeline order (each with everything upstream of it)."""
+    wanted: set[str] = set()
+    todo = [s for t in targets for s in TARGETS[t]]
+    while todo:
+        name = todo.pop()
+        if name not in wanted:
+            wanted.add(name)
+            todo.extend(BY_NAME[name].needs)
+    return tuple(n for n in STAGE_NAMES if n in wanted)

@@ -41,12 +41,18 @@ def params(recipe) -> dict:
     return out
 
 
+def section_from_params(params: dict):
+    """The kind's Section from its JSON form (:func:`params`; keys starting with ``_`` are dropped).
+
+    Validating them as JSON keeps strict mode happy with lists and ints-for-floats.
+    """
+    keys = {k: v for k, v in params.items() if not k.startswith("_")}
+    return _ADAPTER.validate_json(json.dumps(keys))
+
+
 def run(params: dict, inputs: dict, progress):
     """Validate ``params`` back into the kind's Section and mesh it."""
-    keys = {k: v for k, v in params.items() if not k.startswith("_")}
-    # params are the JSON form of the section (params()); validating them as
-    # JSON keeps strict mode happy with lists and ints-for-floats.
-    section = _ADAPTER.validate_json(json.dumps(keys))
+    section = section_from_params(params)
     progress.update(f"meshing {section.kind}")
     mesh = generate(section, base_dir=params.get("_base_dir"))
     progress.update(f"meshed {section.kind}: {len(mesh.faces)} faces")
