@@ -42,8 +42,9 @@ def recipe_model() -> type[BaseModel]:
             Field(
                 default_factory=lambda: ["print"],
                 min_length=1,
-                description="what to make: print (STL, 3MF and report; every stage) and/or crochet (a crochet "
-                "pattern: the crochet stage only); a single name is a list of one",
+                description="what to make: print (STL, 3MF and report; every stage), paper (a paper template: "
+                "the surface and paper stages) and/or crochet (a crochet pattern: the crochet stage alone); "
+                "a single name is a list of one",
             ),
         ),
         "face_budget": (

@@ -52,6 +52,11 @@ STAGES: tuple[StageSpec, ...] = (
         ("surface", "embed", "check", "thicken", "simplify", "support"),
         "check printability and render the report's pictures",
     ),
+    StageSpec(
+        "paper",
+        ("surface",),
+        "cut the intrinsic mesh into pieces that flatten with little distortion and lay them out on pages with glue tabs",
+    ),
     StageSpec("crochet", (), "write a round-by-round crochet pattern from the exact lengths of the surface's curves"),
 )
 
@@ -61,6 +66,7 @@ BY_NAME = {s.name: s for s in STAGES}
 #: ``make`` targets -> the stages whose artifacts they publish; the stages those need run too.
 TARGETS: dict[str, tuple[str, ...]] = {
     "print": ("validate",),
+    "paper": ("paper",),
     "crochet": ("crochet",),
 }
 
