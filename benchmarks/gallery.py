@@ -122,7 +122,11 @@ def main(argv=None) -> int:
 
     from fabkit.runner import build_many
 
-    recipes = sorted((ROOT / "recipes").glob("*.yaml"))
+    from fabkit.recipe import load_recipe
+
+    # the print gallery: recipes that make a print (paper and crochet have their own section in prints/README.md)
+    recipes = [r for r in sorted((ROOT / "recipes").glob("*.yaml")) if "print" in load_recipe(r).make]
+    printing = len(recipes)
     if args.names:
         recipes = [r for r in recipes if r.stem in args.names]
     cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
@@ -146,7 +150,7 @@ def main(argv=None) -> int:
         line = row(r.stem, prints, stage_seconds(r, cache))
         print(line, flush=True)
         rows.append(line)
-    total = len(sorted((ROOT / "recipes").glob("*.yaml")))
+    total = printing
     which = "" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)"
     write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
     return 0

@@ -217,9 +217,13 @@ def list_recipes() -> None:
         try:
             data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
             kind = (data.get("surface") or {}).get("kind", "")
-        except (yaml.YAMLError, AttributeError):
+            make = data.get("make", ["print"])
+            make = [make] if isinstance(make, str) else make
+            if make != ["print"]:
+                kind = f"{kind} ({', '.join(map(str, make))})"
+        except (yaml.YAMLError, AttributeError, TypeError):
             kind = "?"
-        click.echo(f"{str(p):34s} {kind:13s} {first}")
+        click.echo(f"{str(p):34s} {kind:22s} {first}")
 
 
 @cli.command()
