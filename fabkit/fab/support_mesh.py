@@ -190,14 +190,15 @@ def _flip_needles(
 
 
 def repair_slivers(
-    vertices: np.ndarray, faces: np.ndarray, tol_mm: float, rounds: int = 12
+    vertices: np.ndarray, faces: np.ndarray, tol_mm: float, rounds: int = 64
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Remove edges shorter than ``tol_mm`` and faces thinner than ``tol_mm``, keeping the mesh manifold.
 
     Short edges are collapsed (:func:`collapse_tiny_edges`), needles have
     their longest edge flipped; up to ``rounds`` rounds, as one fix can expose
     another (a row of nearly collinear vertices, as a union leaves where a
-    tilted face meets a flat one, takes a round per vertex or so);
+    face tilted a few degrees crosses a flat one, takes a round per vertex or
+    so; the rounds stop as soon as no needle is left);
     then the fins the collapses leave (:func:`back_to_back`) are dropped.
     Where a face the repair changed crosses another (a flip among nearly
     collinear vertices can fold a face through its neighbours), the repair
