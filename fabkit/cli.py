@@ -221,8 +221,14 @@ def list_recipes() -> None:
 @click.option("--cache", "cache_dir", type=click.Path(file_okay=False), default=None, help="Cache folder [default: .fabkit-cache].")
 @click.option("--prints", "prints_dir", type=click.Path(file_okay=False), default=None, help="Output folder [default: prints].")
 def clean(name, cache_dir, prints_dir) -> None:
-    """Remove prints/NAME/ and its build record; with no NAME, remove the whole cache."""
+    """Remove the print fabkit published in prints/NAME/ and its build record; with no NAME, remove the whole cache.
+
+    Only a folder holding fabkit's build record is removed; files in it that
+    fabkit did not write are kept. Anything else is refused (exit 2).
+    """
+    from fabkit import printfolder
     from fabkit.errors import FabkitError
+    from fabkit.runner import PRINTS_DIR
     from fabkit.runner import clean as run_clean
 
     try:
@@ -232,6 +238,11 @@ def clean(name, cache_dir, prints_dir) -> None:
         sys.exit(exc.exit_code)
     for path in removed:
         click.echo(f"removed {path}")
+    if name is not None:
+        folder = Path(prints_dir or PRINTS_DIR) / name
+        kept = printfolder.kept_files(folder)
+        if kept:
+            click.echo(f"kept {folder}/: it holds files fabkit did not write ({', '.join(kept[:5])}{', ...' if len(kept) > 5 else ''})")
     if not removed:
         click.echo("nothing to remove")
 

@@ -2,8 +2,11 @@
 
 ``FabkitError`` is the base. A ``RecipeError`` means the recipe or the command
 line is wrong (exit 2); a ``StageFailed`` means a stage ran and said no (the
-surface self-intersects, the mesh input is broken: exit 1); ``CacheCorrupt``
-is caught by the runner, which rebuilds the stage.
+surface self-intersects, the mesh input is broken: exit 1); an ``InputError``
+is a file given on the command line that cannot be used, an ``OutputError`` a
+folder fabkit must write that it cannot (read-only, full, a file in the way:
+exit 2, the environment's problem, not fabkit's); ``CacheCorrupt`` is caught by
+the runner, which rebuilds the stage.
 """
 
 from __future__ import annotations
@@ -37,6 +40,23 @@ class InputError(FabkitError):
     """A file given on the command line cannot be used (not a mesh, unreadable)."""
 
     exit_code = 2
+
+
+class OutputError(FabkitError):
+    """A file or folder fabkit writes cannot be written: one line naming the path and the reason (exit 2).
+
+    ``reason`` is the OSError (its ``strerror`` is shown: "Read-only file
+    system", "No space left on device", ...) or a sentence.
+    """
+
+    exit_code = 2
+
+    def __init__(self, path, reason):
+        self.path = str(path)
+        if isinstance(reason, OSError):
+            reason = reason.strerror or str(reason) or type(reason).__name__
+        self.reason = str(reason)
+        super().__init__(f"{_one_line(self.path)}: cannot write ({_one_line(self.reason)})")
 
 
 class StageFailed(FabkitError):

@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 from fabkit import __version__
 from fabkit.artifact import Artifact, atomic_write_bytes, canonical_json, load, save
-from fabkit.errors import CacheCorrupt, FabkitError, RecipeError, StageFailed
+from fabkit.errors import CacheCorrupt, FabkitError, OutputError, RecipeError, StageFailed
 from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
 from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES
@@ -372,24 +372,55 @@ def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
 
 
 def clean(name: str | None = None, *, cache_dir: str | Path | None = None, prints_dir: str | Path | None = None) -> list[Path]:
-    """Remove a recipe's prints folder and record (or, with no name, the whole cache). Returns what was removed."""
-    import shutil
+    """Remove what fabkit published in prints/NAME/ and the recipe's build record (or, with no name, the whole cache).
+
+    Only a folder holding its build record is a print fabkit published; files
+    in it that fabkit did not write are kept, and so is the folder then.
+    Returns what was removed.
+
+    Raises
+    ------
+    RecipeError
+        ``name`` is not a print's name (empty, ``.``, a path), or prints/NAME
+        is not a folder fabkit published (a file, a link, no build record), or
+        the cache folder holds what fabkit did not write.
+    """
+    from fabkit import printfolder
+    from fabkit.recipe import NAME_RE
 
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
     prints = Path(prints_dir) if prints_dir else PRINTS_DIR
-    removed: list[Path] = []
     if name is None:
-        if cache.root.exists():
-            shutil.rmtree(cache.root)
-            removed.append(cache.root)
-        return removed
-    if "/" in name or ".." in name:
-        raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected a recipe name, not a path")
-    for target in (prints / name, cache.record_path(name)):
-        if target.is_dir():
-            shutil.rmtree(target)
-            removed.append(target)
-        elif target.exists():
-            os.unlink(target)
-            removed.append(target)
+        return _clean_cache(cache.root)
+    if not NAME_RE.match(name) or ".." in name:
+        raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected the name of a print in {prints}/ (letters, digits, '.', '_', '-'), not a path")
+    removed = printfolder.remove(prints, name)
+    record = cache.record_path(name)
+    if record.is_file() and not record.is_symlink():
+        try:
+            record.unlink()
+        except OSError as exc:
+            raise OutputError(record, exc) from None
+        removed.append(record)
     return removed
+
+
+def _clean_cache(root: Path) -> list[Path]:
+    """Remove the cache folder, if it is one: every entry a stage's folder or the recipes' records."""
+    import shutil
+
+    if root.is_symlink():
+        raise RecipeError("fabkit clean", str(root), "is a symbolic link; remove the cache it points to yourself")
+    if not root.exists():
+        return []
+    if not root.is_dir():
+        raise RecipeError("fabkit clean", str(root), "is a file, not a fabkit cache")
+    foreign = sorted(e.name for e in root.iterdir() if e.name not in (*STAGE_NAMES, "recipes") or not e.is_dir() or e.is_symlink())
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise RecipeError("fabkit clean", str(root), f"holds {shown}, which fabkit did not write: not a fabkit cache, so it is left alone")
+    try:
+        shutil.rmtree(root)
+    except OSError as exc:
+        raise OutputError(exc.filename or root, exc) from None
+    return [root]

@@ -43,6 +43,7 @@ def test_recipes_outside_the_project_says_so(tmp_path):
 def test_clean_removes_one_print_and_refuses_paths(tmp_path):
     (tmp_path / "prints" / "a").mkdir(parents=True)
     (tmp_path / "prints" / "a" / "a.stl").write_bytes(b"x")
+    (tmp_path / "prints" / "a" / ".fabkit-build.json").write_text('{"keys": {}, "files": {"a.stl": {"size": 1, "sha256": ""}}}')
     (tmp_path / "prints" / "b").mkdir()
     res = CliRunner().invoke(cli, ["clean", "a", "--prints", str(tmp_path / "prints"), "--cache", str(tmp_path / "c")])
     assert res.exit_code == 0

@@ -1,0 +1,321 @@
+"""A print's folder, prints/NAME/: its build record, its lock, whole-folder replacement, removal.
+
+A folder fabkit published holds its build record, ``.fabkit-build.json``:
+the stage keys the files were made from and each file's size and sha256.
+Only such a folder is fabkit's to replace or remove; every other path under
+prints/ (the committed README, a user's own folder, a symbolic link) is left
+alone.
+
+A new print replaces the old one as a whole: the files are written into the
+sibling ``.NAME.fabkit-new/``, the old folder is renamed to
+``.NAME.fabkit-old/``, the new one to ``NAME/``, then the build record is
+written and the old folder removed. Files in the old folder that fabkit did
+not write (a slicer's G-code, notes) are linked into the new one first, so
+republishing never loses them. A build killed at any point leaves either the
+old print or the new one, never a mix: :func:`recover` (run under the lock
+before every replacement) puts the old folder back if the kill came between
+the two renames, and removes what is left of an unfinished new folder. A
+folder whose record is missing or does not match its files is republished.
+
+Publishing and removal take an exclusive lock on ``prints/.NAME.lock``
+(``fcntl.flock``), so two builds of the same print, even of different
+variants, publish one after the other and the folder holds one of them whole.
+"""
+
+from __future__ import annotations
+
+import errno
+import hashlib
+import json
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from fabkit.errors import OutputError, RecipeError
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no lock; two builds of one print at once are then the user's to avoid
+    fcntl = None
+
+#: The build record of a published folder.
+RECORD = ".fabkit-build.json"
+_NEW = ".fabkit-new"
+_OLD = ".fabkit-old"
+
+
+def new_folder(prints: Path, name: str) -> Path:
+    return Path(prints) / f".{name}{_NEW}"
+
+
+def old_folder(prints: Path, name: str) -> Path:
+    return Path(prints) / f".{name}{_OLD}"
+
+
+def lock_path(prints: Path, name: str) -> Path:
+    return Path(prints) / f".{name}.lock"
+
+
+def file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def read_record(folder: Path) -> dict | None:
+    """The folder's build record, ``{"keys": {stage: key}, "files": {name: {"size", "sha256"}}}``.
+
+    None when there is none or it is not of that shape (unreadable, an older
+    fabkit's list of names, any other JSON): the folder is then republished.
+    """
+    try:
+        record = json.loads((Path(folder) / RECORD).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(record, dict) or not isinstance(record.get("keys"), dict):
+        return None
+    files = record.get("files")
+    if not isinstance(files, dict) or not files:
+        return None
+    for fname, entry in files.items():
+        if not _plain_name(fname) or not isinstance(entry, dict):
+            return None
+        if not isinstance(entry.get("size"), int) or not isinstance(entry.get("sha256"), str):
+            return None
+    return record
+
+
+def has_record(folder: Path) -> bool:
+    """Whether ``folder`` is a real folder (not a link) holding a build record: one fabkit published."""
+    folder = Path(folder)
+    return folder.is_dir() and not folder.is_symlink() and (folder / RECORD).is_file()
+
+
+def _plain_name(fname) -> bool:
+    return isinstance(fname, str) and fname not in ("", ".", "..") and "/" not in fname and "\\" not in fname and fname != RECORD
+
+
+def mismatch(folder: Path, keys: dict) -> str | None:
+    """Why the folder does not hold the print of ``keys`` (None when it does, every file as recorded)."""
+    folder = Path(folder)
+    if folder.is_symlink() or not folder.is_dir():
+        return "not published yet" if not os.path.lexists(folder) else f"{folder} is not a folder"
+    record = read_record(folder)
+    if record is None:
+        return "no build record"
+    if record["keys"] != keys:
+        return "built from other stage results"
+    for fname, entry in sorted(record["files"].items()):
+        path = folder / fname
+        try:
+            if path.is_symlink() or not path.is_file():
+                return f"{fname} is missing"
+            size = path.stat().st_size
+            if size != entry["size"]:
+                return f"{fname} is {size} bytes, recorded {entry['size']}"
+            if file_digest(path) != entry["sha256"]:
+                return f"{fname} differs from what was published (sha256)"
+        except OSError as exc:
+            return f"{fname} cannot be read ({exc.strerror})"
+    return None
+
+
+@contextmanager
+def locked(prints: Path, name: str) -> Iterator[None]:
+    """Hold the exclusive lock of prints/NAME/ (waits for another build to finish publishing it)."""
+    prints = Path(prints)
+    path = lock_path(prints, name)
+    try:
+        prints.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+            if fcntl is None:
+                break
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                same = os.fstat(fd).st_ino == os.stat(path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)  # removed by `fabkit clean` while we waited: lock the new file
+    except OSError as exc:
+        raise OutputError(exc.filename or path, exc) from None
+    try:
+        yield
+    finally:
+        os.close(fd)
+
+
+def recover(prints: Path, name: str) -> list[str]:
+    """Undo what a killed publish left (call with the lock held); returns what was done, for notes."""
+    prints = Path(prints)
+    folder, new, old = prints / name, new_folder(prints, name), old_folder(prints, name)
+    done = []
+    try:
+        if os.path.lexists(old):
+            if not os.path.lexists(folder):
+                os.replace(old, folder)
+                done.append(f"put back {folder}/ (a build was killed while replacing it)")
+            else:
+                _remove_tree(old)
+        if os.path.lexists(new):
+            _remove_tree(new)
+            done.append(f"removed the unfinished {new.name}/ of a killed build")
+        if folder.is_dir() and not folder.is_symlink():
+            for tmp in folder.glob(".*.tmp"):  # per-file temporaries of an older fabkit
+                tmp.unlink()
+    except OSError as exc:
+        raise OutputError(exc.filename or folder, exc) from None
+    return done
+
+
+def replace(prints: Path, name: str, files: list[tuple[str, bytes]], keys: dict, owned: set[str]) -> None:
+    """Make prints/NAME/ hold exactly ``files`` (plus the files fabkit did not write), as a whole.
+
+    Call with :func:`locked` held and after :func:`recover`.
+
+    Parameters
+    ----------
+    files : (file name, content) pairs, in writing order.
+    keys : the stage keys they were made from (the build record's ``keys``).
+    owned : names fabkit writes in this folder besides ``files`` (outputs of
+        other variants); such files in the old folder are not carried over.
+    """
+    prints = Path(prints)
+    folder, new, old = prints / name, new_folder(prints, name), old_folder(prints, name)
+    try:
+        os.mkdir(new)
+        for fname, data in files:
+            _write(new / fname, data)
+        previous = folder.is_dir() and not folder.is_symlink()
+        if previous:
+            _carry_foreign(folder, new, {f for f, _ in files} | set(owned) | _recorded(folder) | {RECORD})
+        _fsync_dir(new)
+        if previous:
+            os.replace(folder, old)
+        os.replace(new, folder)
+        _fsync_dir(prints)
+        record = {"keys": keys, "files": {f: {"size": len(d), "sha256": hashlib.sha256(d).hexdigest()} for f, d in files}}
+        _write(folder / RECORD, json.dumps(record, indent=1, sort_keys=True).encode(), atomic=True)
+        if previous:
+            _remove_tree(old)
+    except OSError as exc:
+        if os.path.lexists(new):
+            shutil.rmtree(new, ignore_errors=True)
+        raise OutputError(exc.filename or folder, exc) from None
+
+
+def remove(prints: Path, name: str) -> list[Path]:
+    """``fabkit clean NAME``: remove the files fabkit published in prints/NAME/, and the folder when nothing else is in it.
+
+    Raises
+    ------
+    RecipeError
+        ``name`` is not a print's name, or prints/NAME is not a folder fabkit
+        published (a file, a symbolic link, a folder without a build record).
+    """
+    prints = Path(prints)
+    folder = prints / name
+    if folder.is_symlink():
+        raise RecipeError("fabkit clean", str(folder), "is a symbolic link; fabkit clean removes only folders it published")
+    if not os.path.lexists(folder):
+        return []
+    if not folder.is_dir():
+        raise RecipeError("fabkit clean", str(folder), "is a file, not a print folder fabkit published")
+    if not has_record(folder):
+        raise RecipeError("fabkit clean", str(folder), f"has no build record ({RECORD}): not a folder fabkit published, so it is left alone")
+    with locked(prints, name):
+        recover(prints, name)
+        removed: list[Path] = []
+        try:
+            for fname in sorted(_recorded(folder)) + [RECORD]:
+                path = folder / fname
+                if path.is_file() or path.is_symlink():
+                    path.unlink()
+                    removed.append(path)
+            if not any(folder.iterdir()):
+                folder.rmdir()
+                removed = [folder]
+            lock_path(prints, name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise OutputError(exc.filename or folder, exc) from None
+    return [p for p in removed if p.name != RECORD]
+
+
+def kept_files(folder: Path) -> list[str]:
+    """What is left in a folder :func:`remove` did not remove (files fabkit did not write)."""
+    folder = Path(folder)
+    return sorted(p.name for p in folder.iterdir()) if folder.is_dir() and not folder.is_symlink() else []
+
+
+def _recorded(folder: Path) -> set[str]:
+    """The file names the folder's record lists; an older fabkit's record is a list of names."""
+    try:
+        record = json.loads((Path(folder) / RECORD).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return set()
+    files = record.get("files") if isinstance(record, dict) else None
+    if isinstance(files, (dict, list)):
+        return {f for f in files if _plain_name(f)}
+    return set()
+
+
+def _carry_foreign(old: Path, new: Path, fabkits: set[str]) -> None:
+    """Hard-link (or copy) into ``new`` what ``old`` holds that fabkit did not write."""
+    for entry in sorted(old.iterdir()):
+        if entry.name in fabkits or entry.name.endswith(".tmp"):
+            continue
+        target = new / entry.name
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.copytree(entry, target, symlinks=True, copy_function=_link_or_copy)
+        else:
+            _link_or_copy(entry, target)
+
+
+def _link_or_copy(src, dst) -> None:
+    if os.path.islink(src):
+        os.symlink(os.readlink(src), dst)
+        return
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
+def _write(path: Path, data: bytes, atomic: bool = False) -> None:
+    if atomic:
+        from fabkit.artifact import atomic_write_bytes
+
+        atomic_write_bytes(path, data)
+        return
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError as exc:
+        if exc.errno not in (errno.EINVAL, errno.EBADF, errno.EACCES):
+            raise
+    finally:
+        os.close(fd)
+
+
+def _remove_tree(path: Path) -> None:
+    if os.path.islink(path) or not os.path.isdir(path):
+        os.unlink(path)
+    else:
+        shutil.rmtree(path)
