@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import shutil
+import stat
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
@@ -58,14 +59,6 @@ def lock_path(prints: Path, name: str) -> Path:
     return Path(prints) / f".{name}.lock"
 
 
-def file_digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def read_record(folder: Path) -> dict | None:
     """The folder's build record, ``{"keys": {stage: key}, "files": {name: {"size", "sha256"}}}``.
 
@@ -73,9 +66,12 @@ def read_record(folder: Path) -> dict | None:
     fabkit's list of names, any other JSON): the folder is then republished.
     """
     try:
-        record = json.loads((Path(folder) / RECORD).read_text(encoding="utf-8"))
+        return _valid_record(json.loads((Path(folder) / RECORD).read_bytes()))
     except (OSError, ValueError):
         return None
+
+
+def _valid_record(record) -> dict | None:
     if not isinstance(record, dict) or not isinstance(record.get("keys"), dict):
         return None
     files = record.get("files")
@@ -99,29 +95,64 @@ def _plain_name(fname) -> bool:
     return isinstance(fname, str) and fname not in ("", ".", "..") and "/" not in fname and "\\" not in fname and fname != RECORD
 
 
-def mismatch(folder: Path, keys: dict) -> str | None:
-    """Why the folder does not hold the print of ``keys`` (None when it does, every file as recorded)."""
+def verify(folder: Path, keys: dict, read: str | None = None) -> tuple[str | None, bytes | None]:
+    """Whether the folder holds the print of ``keys``, every file as recorded.
+
+    The folder is opened once and its files read relative to it, so a build
+    replacing it meanwhile cannot mix two prints into one answer.
+
+    Returns
+    -------
+    why : str or None
+        None when it does; else why not ("no build record", "tiny.stl is 84
+        bytes, recorded 1284", ...).
+    data : bytes or None
+        The content of the recorded file ``read`` when ``why`` is None.
+    """
     folder = Path(folder)
+    if not os.path.lexists(folder):
+        return "not published yet", None
     if folder.is_symlink() or not folder.is_dir():
-        return "not published yet" if not os.path.lexists(folder) else f"{folder} is not a folder"
-    record = read_record(folder)
-    if record is None:
-        return "no build record"
-    if record["keys"] != keys:
-        return "built from other stage results"
-    for fname, entry in sorted(record["files"].items()):
-        path = folder / fname
+        return f"{folder} is not a folder", None
+    try:
+        dir_fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError as exc:
+        return f"{folder} cannot be read ({exc.strerror})", None
+    try:
         try:
-            if path.is_symlink() or not path.is_file():
-                return f"{fname} is missing"
-            size = path.stat().st_size
-            if size != entry["size"]:
-                return f"{fname} is {size} bytes, recorded {entry['size']}"
-            if file_digest(path) != entry["sha256"]:
-                return f"{fname} differs from what was published (sha256)"
-        except OSError as exc:
-            return f"{fname} cannot be read ({exc.strerror})"
-    return None
+            record = _valid_record(json.loads(_read_at(dir_fd, RECORD)))
+        except (OSError, ValueError):
+            record = None
+        if record is None:
+            return "no build record", None
+        if record["keys"] != keys:
+            return "built from other stage results", None
+        data = None
+        for fname, entry in sorted(record["files"].items()):
+            try:
+                content = _read_at(dir_fd, fname)
+            except FileNotFoundError:
+                return f"{fname} is missing", None
+            except OSError as exc:
+                return f"{fname} cannot be read ({exc.strerror})", None
+            if len(content) != entry["size"]:
+                return f"{fname} is {len(content)} bytes, recorded {entry['size']}", None
+            if hashlib.sha256(content).hexdigest() != entry["sha256"]:
+                return f"{fname} differs from what was published (sha256)", None
+            if fname == read:
+                data = content
+        return None, data
+    finally:
+        os.close(dir_fd)
+
+
+def _read_at(dir_fd: int, fname: str) -> bytes:
+    """The bytes of a regular file in the folder ``dir_fd`` (a link or a FIFO is refused, never waited on)."""
+    fd = os.open(fname, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0), dir_fd=dir_fd)
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise OSError(errno.EINVAL, "not a regular file")
+        return fh.read()
 
 
 @contextmanager
@@ -149,6 +180,11 @@ def locked(prints: Path, name: str) -> Iterator[None]:
         yield
     finally:
         os.close(fd)
+
+
+def has_leftovers(prints: Path, name: str) -> bool:
+    """Whether a killed publish left its new or old folder beside prints/NAME/."""
+    return os.path.lexists(new_folder(prints, name)) or os.path.lexists(old_folder(prints, name))
 
 
 def recover(prints: Path, name: str) -> list[str]:
@@ -200,8 +236,9 @@ def replace(prints: Path, name: str, files: list[tuple[str, bytes]], keys: dict,
             os.replace(folder, old)
         os.replace(new, folder)
         _fsync_dir(prints)
+        # the files in writing order (the print first), as `fabkit build` lists them
         record = {"keys": keys, "files": {f: {"size": len(d), "sha256": hashlib.sha256(d).hexdigest()} for f, d in files}}
-        _write(folder / RECORD, json.dumps(record, indent=1, sort_keys=True).encode(), atomic=True)
+        _write(folder / RECORD, json.dumps(record, indent=1).encode(), atomic=True)
         if previous:
             _remove_tree(old)
     except OSError as exc:

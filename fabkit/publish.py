@@ -1,10 +1,11 @@
-"""Write a build's outputs to prints/NAME/.
+"""Write a build's outputs to prints/NAME/, as a whole.
 
-Every file is written atomically (temporary file, then rename), report.json
-last, so a slicer or a later build never sees a truncated file, and the
-previous print stays in place until the new file replacing it is complete.
-A manifest (``.fabkit-build.json``) records the stage keys the files were made
-from; when they have not changed, nothing is rewritten.
+The files are made in memory and handed to :func:`fabkit.printfolder.replace`,
+which writes them into a sibling folder and swaps it in by renaming, under the
+print's lock, then writes the build record (the stage keys and each file's
+size and sha256). A later build with the same keys rewrites nothing while
+every file still matches its record; a file truncated, edited or deleted since
+makes it republish the whole folder.
 """
 
 from __future__ import annotations
@@ -15,15 +16,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fabkit import __version__
-from fabkit.artifact import atomic_write_bytes
+from fabkit import __version__, printfolder
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 
 if TYPE_CHECKING:
     from fabkit.recipe import Recipe
     from fabkit.runner import Runner
 
-MANIFEST = ".fabkit-build.json"
+#: The pictures the validate stage may render (``NAME.png``), fabkit's even when a variant has none.
+RENDER_NAMES = ("residual", "poincare", "print", "islands")
 
 
 def outputs_for(name: str) -> list[str]:
@@ -31,29 +32,50 @@ def outputs_for(name: str) -> list[str]:
 
 
 def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path], dict, bool]:
-    """Write the print, the embedded surface and the report; returns (paths, report, whether anything was written)."""
-    folder = Path(folder)
-    remove_stale_temporaries(folder)
-    keys = {name: runner.plans[name].key for name in runner.order}
-    manifest_path = folder / MANIFEST
-    expected = [folder / f for f in outputs_for(recipe.name)]
-    try:
-        manifest = json.loads(manifest_path.read_text())
-        if manifest.get("keys") == keys and all((folder / f).exists() for f in manifest.get("files", [])):
-            report = json.loads((folder / "report.json").read_text())
-            return [folder / f for f in manifest["files"]], report, False
-    except (OSError, ValueError):
-        pass
+    """Write the print, the embedded surface and the report; returns (paths, report, whether anything was written).
 
+    Nothing is written when the folder already holds this build's files as
+    recorded. Otherwise the folder is replaced as a whole under the print's
+    lock; a note on ``runner.notes`` says why it was republished when it held
+    a damaged copy of this build.
+    """
+    folder = Path(folder)
+    prints, name = folder.parent, folder.name
+    keys = {stage: runner.plans[stage].key for stage in runner.order}
+    why, report = printfolder.verify(folder, keys, read="report.json")
+    if why is None and not printfolder.has_leftovers(prints, name):
+        return _up_to_date(folder, report)
+    with printfolder.locked(prints, name):
+        runner.notes.extend(printfolder.recover(prints, name))
+        why, report = printfolder.verify(folder, keys, read="report.json")
+        if why is None:  # another build published the same print while this one waited for the lock
+            return _up_to_date(folder, report)
+        record = printfolder.read_record(folder)
+        if record is not None and record["keys"] == keys:
+            runner.notes.append(f"{folder}/: {why}; republished")
+        files, report = _files(recipe, runner)
+        owned = set(outputs_for(recipe.name)) | {f"{n}.png" for n in RENDER_NAMES}
+        printfolder.replace(prints, name, files, keys, owned)
+    return [folder / f for f, _ in files], report, True
+
+
+def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
+    record = printfolder.read_record(folder)
+    files = list(record["files"]) if record is not None else []
+    return [folder / f for f in files], json.loads(report), False
+
+
+def _files(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict]:
+    """The folder's files, (name, bytes) in order, and the report."""
     surface = IntrinsicMesh.from_artifact(runner.artifact("surface"))
     embedding = Embedding.from_artifact(runner.artifact("embed"))
     final = Solid.from_artifact(runner.artifact("support"))
     validate = runner.artifact("validate")
     report = compose_report(recipe, runner, surface, embedding, final, validate.info)
 
+    from fabkit.io.ply import surface_ply_bytes
     from fabkit.io.stl import stl_bytes
     from fabkit.io.threemf import threemf_bytes
-    from fabkit.io.ply import surface_ply_bytes
     from fabkit.report.html import render_html
 
     images = {k[len("png_"):]: bytes(v.tobytes()) for k, v in sorted(validate.arrays.items()) if k.startswith("png_")}
@@ -74,23 +96,7 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
     files += [(f"{name}.png", data) for name, data in images.items()]
     files.append(("report.html", render_html(report, images).encode("utf-8")))
     files.append(("report.json", (json.dumps(report, indent=2, sort_keys=True, default=_plain) + "\n").encode()))
-    for fname, data in files:
-        atomic_write_bytes(folder / fname, data)
-    names = [f for f, _ in files]
-    atomic_write_bytes(manifest_path, json.dumps({"keys": keys, "files": names}, indent=1).encode())
-    return [folder / f for f in names], report, True
-
-
-def remove_stale_temporaries(folder: Path) -> list[Path]:
-    """Delete the temporary files a killed build left behind (``.NAME.*.tmp``); they are never outputs."""
-    removed = []
-    for tmp in Path(folder).glob(".*.tmp"):
-        try:
-            tmp.unlink()
-            removed.append(tmp)
-        except FileNotFoundError:
-            pass
-    return removed
+    return files, report
 
 
 def _plain(obj):

@@ -4,7 +4,7 @@ Call flow: ``build`` loads the recipe, then ``plan`` computes, per stage in
 order, the cache key (stage name, version, effective parameters, upstream
 artifacts' digests) and the reason it would run; ``execute`` walks the plan,
 loading cached artifacts (rebuilding any that fail their digest) and running
-the stages whose entry is missing; ``publish`` writes prints/NAME/ atomically
+the stages whose entry is missing; ``publish`` replaces prints/NAME/ as a whole
 from the artifacts. The cache is content-addressed: ``CACHE/<stage>/<key>.art``
 holds the artifact and ``<key>.json`` its digest, size and timing; a record
 per recipe (``CACHE/recipes/<name>.json``) remembers what was built last, so
@@ -345,7 +345,9 @@ def build(
         return result
     from fabkit.publish import publish
 
+    seen = len(runner.notes)
     result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
+    result.notes.extend(runner.notes[seen:])
     result.ok = bool(result.report.get("ok", False))
     result.exit_code = 0 if result.ok else 1
     if not result.ok:
