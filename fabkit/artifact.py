@@ -30,10 +30,26 @@ os.umask(_UMASK)
 
 @dataclass
 class Artifact:
-    """Named arrays plus a JSON-able info dict."""
+    """Named arrays plus a JSON-able info dict.
+
+    ``timings`` holds the wall-clock figures of the run that made it (seconds
+    by name). They are not part of its bytes or its digest: two runs of a stage
+    on the same input give the same artifact however long each took, so the
+    stages after it keep their cache keys. The cache keeps them in the entry's
+    sidecar record.
+    """
 
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def take_timings(art: Artifact, *keys: str) -> Artifact:
+    """Move the wall-clock figures ``keys`` from ``art.info`` to ``art.timings``; returns ``art``."""
+    for key in keys:
+        if key in art.info:
+            art.timings[key] = art.info.pop(key)
+    return art
 
 
 def _json_default(obj: Any) -> Any:

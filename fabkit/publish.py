@@ -109,7 +109,8 @@ def _plain(obj):
 
 def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding, final: Solid, validate_info: dict) -> dict:
     """report.json: one section per stage plus the print and the checks."""
-    stage_info = {name: dict(runner.artifact(name).info) for name in ("check", "thicken", "simplify", "support")}
+    # each section: the stage's figures and its own timings (kept out of the artifact's digest)
+    stage_info = {name: {**runner.artifact(name).info, **runner.artifact(name).timings} for name in ("check", "thicken", "simplify", "support")}
     edges = surface.spring_kind == EDGE
     surf_info = {k: v for k, v in surface.to_artifact().info.items() if not isinstance(v, list) or len(v) < 64}
     surf_info.update(
@@ -129,7 +130,7 @@ def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding,
         "fabkit_version": __version__,
         "recipe": {"name": recipe.name, "file": str(recipe.path) if recipe.path else None, "settings": recipe.dump()},
         "surface": surf_info,
-        "embed": dict(embedding.info),
+        "embed": {**embedding.info, **runner.artifact("embed").timings},
         "check": stage_info["check"],
         "thicken": thicken,
         "simplify": stage_info["simplify"],

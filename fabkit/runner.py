@@ -102,15 +102,17 @@ class Cache:
         if meta is None:
             raise CacheCorrupt(f"{art}: missing or wrong size")
         artifact = load(art)
+        timings = meta.get("timings")
+        if isinstance(timings, dict):
+            artifact.timings = {k: v for k, v in timings.items() if isinstance(v, (int, float))}
         return artifact
 
     def store(self, stage: str, key: str, artifact: Artifact, seconds: float) -> str:
+        """Save the artifact and its sidecar record (digest, size, run time, the stage's own timings)."""
         art, meta = self.paths(stage, key)
         digest = save(artifact, art)
-        atomic_write_bytes(
-            meta,
-            json.dumps({"digest": digest, "size": art.stat().st_size, "seconds": round(seconds, 3), "fabkit": __version__}).encode(),
-        )
+        record = {"digest": digest, "size": art.stat().st_size, "seconds": round(seconds, 3), "timings": artifact.timings, "fabkit": __version__}
+        atomic_write_bytes(meta, json.dumps(record).encode())
         return digest
 
     def record_path(self, name: str) -> Path:

@@ -82,8 +82,10 @@ def test_run_returns_an_embedding_artifact_with_its_figures():
     assert emb.positions.shape == (mesh.n_vertices, 3)
     assert emb.residual.shape == (len(mesh.springs),)
     info = emb.info
-    for key in ("residual_rms", "residual_max", "seconds", "iterations", "stop_reason", "min_clearance_mm", "dihedral_p99_deg", "solver"):
+    for key in ("residual_rms", "residual_max", "iterations", "stop_reason", "min_clearance_mm", "dihedral_p99_deg", "solver"):
         assert key in info, key
+    # the run time is kept beside the artifact, out of its digest
+    assert "seconds" not in info and art.timings["seconds"] > 0
     assert info["residual_rms"] <= 1e-3 and info["residual_max"] <= 2e-2 and info["stop_reason"] == "converged"
     # gap 2.4 mm at 20 mm per unit is 0.12 units; the clearance report is in mm at that scale
     assert info["gap"] == pytest.approx(max(0.12, np.median(mesh.rest[mesh.spring_kind == 0])))

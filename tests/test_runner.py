@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -132,11 +133,30 @@ def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
     assert forced.returncode == 0, forced.stderr
 
 
-def test_same_recipe_twice_from_clean_cache_gives_identical_stl(tmp_path, tiny_recipe):
+def test_same_recipe_twice_from_clean_cache_gives_identical_stl_and_cache_keys(tmp_path, tiny_recipe):
     a = run(tiny_recipe, tmp_path / "a")
     b = run(tiny_recipe, tmp_path / "b")
     assert a.outputs and b.outputs
     assert sha(tmp_path / "a" / "prints" / "tiny" / "tiny.stl") == sha(tmp_path / "b" / "prints" / "tiny" / "tiny.stl")
+    # run times are not part of any artifact's digest, so every stage has the same key in both caches
+    assert [(p.name, p.key, p.digest) for p in a.stages] == [(p.name, p.key, p.digest) for p in b.stages]
+
+
+def test_a_rebuilt_embedding_equal_to_the_last_stops_the_rebuild_there(built, tmp_path):
+    """Early cutoff: the embed entry is removed and rebuilt to the same bytes, so nothing after it reruns."""
+    tmp, recipe, first = built
+    cache = tmp_path / "cache"
+    shutil.copytree(tmp / "cache", cache)
+    key = next(p.key for p in first.stages if p.name == "embed")
+    for suffix in (".art", ".json"):
+        (cache / "embed" / f"{key}{suffix}").unlink()
+    res = build(recipe, cache_dir=cache, prints_dir=tmp_path / "prints")
+    status = {p.name: p.status for p in res.stages}
+    assert status["embed"] == "ran"
+    assert [s for s in ALL if status[s] != "cached"] == ["embed"], status
+    assert {p.name: p.reason for p in res.stages}["thicken"] == "up to date (upstream unchanged)"
+    report = json.loads((tmp_path / "prints" / "tiny" / "report.json").read_text())
+    assert report["embed"]["seconds"] > 0 and report["thicken"]["seconds"] >= 0  # the timings still reach the report
 
 
 def test_parallel_builds(tmp_path, tiny_recipe):

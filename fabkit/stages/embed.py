@@ -179,4 +179,6 @@ def run(params: dict, inputs: dict, progress):
             hint="embed.time_limit_s / embed.max_iterations (raise), or surface.edge_length (coarser)",
         )
     progress.update(f"embedded: rms {rms:.2e}  max {mx:.2e}  {info['stop_reason']}", fraction=1.0)
-    return emb.to_artifact()
+    from fabkit.artifact import take_timings
+
+    return take_timings(emb.to_artifact(), "seconds")

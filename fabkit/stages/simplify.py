@@ -36,10 +36,11 @@ def params(recipe) -> dict:
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     """Simplify the thickened solid; see :func:`fabkit.fab.simplify.simplify_solid`."""
+    from fabkit.artifact import take_timings
     from fabkit.fab.simplify import simplify_solid
     from fabkit.mesh import Solid
 
     p = Section(**params)
     solid = Solid.from_artifact(inputs["thicken"])
     out = simplify_solid(solid, max_faces=p.max_faces, tolerance_mm=p.tolerance_mm, progress=progress)
-    return out.to_artifact()
+    return take_timings(out.to_artifact(), "simplify_seconds")

@@ -112,6 +112,7 @@ def check_recipe(recipe, source: str) -> None:
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     """Thicken the embedded surface (see :func:`fabkit.fab.thicken_stage.thicken_surface`) or, in mode
     lattice, build its tiling's wire model (see :func:`fabkit.fab.lattice.lattice_solid`)."""
+    from fabkit.artifact import take_timings
     from fabkit.fab.check_surface import require_clearance
     from fabkit.mesh import Embedding, IntrinsicMesh
 
@@ -125,7 +126,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         solid = lattice_solid(
             surface, embedding, strut_mm=p.strut_mm, size_mm=p.size_mm, scale_mm=p.scale_mm, progress=progress
         )
-        return solid.to_artifact()
+        return take_timings(solid.to_artifact(), "seconds")
     from fabkit.fab.thicken_stage import thicken_surface
 
     emboss = bool(p.emboss)
@@ -151,4 +152,4 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         emboss_sides=p.emboss_sides,
         progress=progress,
     )
-    return solid.to_artifact()
+    return take_timings(solid.to_artifact(), "seconds")
