@@ -197,6 +197,9 @@ def list_recipes() -> None:
     """List the ready recipes in ./recipes with one line each."""
     import yaml
 
+    from fabkit.errors import FabkitError
+    from fabkit.yamlload import load_yaml
+
     paths = recipe_paths()
     if not paths:
         _err("fabkit: no recipes/*.yaml here (run from the fabkit folder, or pass a recipe path to fabkit build)")
@@ -209,9 +212,9 @@ def list_recipes() -> None:
                 break
         kind = ""
         try:
-            data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+            data = load_yaml(p.read_text(encoding="utf-8"), str(p)) or {}
             kind = (data.get("surface") or {}).get("kind", "")
-        except (yaml.YAMLError, AttributeError):
+        except (yaml.YAMLError, FabkitError, AttributeError):
             kind = "?"
         click.echo(f"{str(p):34s} {kind:13s} {first}")
 

@@ -1,7 +1,8 @@
 """Load and validate recipes.
 
 A recipe is a YAML file with one section per stage (see the README's recipe
-reference). :func:`load_recipe` reads it with a safe loader, applies
+reference). :func:`load_recipe` reads it with a safe loader that takes
+``1e-2`` for a number and refuses alias bombs (:mod:`fabkit.yamlload`), applies
 ``--set key.path=value`` overrides, validates it against the stages' pydantic
 sections and checks the face budget, all before anything is built. Every
 problem becomes one :class:`~fabkit.errors.RecipeError` line naming the file,
@@ -21,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
 from fabkit.stages import STAGE_NAMES
+from fabkit.yamlload import load_yaml
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 TOP_LEVEL_KEYS = ("name", "face_budget", *STAGE_NAMES)
@@ -100,7 +102,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if not sep or not key or any(not part for part in key.split(".")):
         raise RecipeError(source, text, "expected KEY.PATH=VALUE, e.g. thicken.thickness_mm=2.0")
     try:
-        parsed = yaml.safe_load(value) if value.strip() else None
+        parsed = load_yaml(value, f"{source} {text}") if value.strip() else None
     except yaml.YAMLError:
         parsed = value
     return key.split("."), parsed
@@ -218,7 +220,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         except (OSError, UnicodeDecodeError) as exc:
             raise RecipeError(source, None, f"cannot be read ({exc})") from None
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml(text, source)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""

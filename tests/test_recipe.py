@@ -113,3 +113,54 @@ def test_cli_missing_recipe_file(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "fabkit", "build", "nope.yaml"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 2
     assert proc.stderr.strip() == "fabkit: nope.yaml: no such recipe file"
+
+
+def alias_bomb(levels: int) -> str:
+    """A recipe of a few lines whose embed.seed expands to 10**levels values through nested aliases."""
+    rungs = ["&l0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]"]
+    rungs += [f"&l{i} [" + ", ".join([f"*l{i - 1}"] * 10) + "]" for i in range(1, levels)]
+    return "surface: {kind: disk, radius: 1.0}\nembed:\n  seed: [" + ", ".join(rungs) + "]\n"
+
+
+@pytest.mark.parametrize("levels", [9, 10])
+def test_an_alias_bomb_is_refused_before_it_is_expanded(tmp_path, levels):
+    """9 levels took 128 s and 3.1 GB before a one-line error; 10 exhausted memory. The timeout only guards the test run."""
+    path = write(tmp_path, alias_bomb(levels))
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(path), "-n"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace", timeout=60
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "aliases" in lines[0], proc.stderr
+
+
+def test_a_few_aliases_are_fine_and_a_recursive_one_is_refused(tmp_path):
+    ok = load_recipe(write(tmp_path, "surface: {kind: disk, radius: &r 1.0}\nembed: {pins: [0, 1]}\nthicken: {size_mm: 40}\n"))
+    assert ok.surface.radius == 1.0
+    shared = load_recipe(write(tmp_path, "surface: &s {kind: disk, radius: 1.0}\nname: x\nembed: {pins: &p [0, 1]}\n"))
+    assert shared.embed.pins == [0, 1]
+    with pytest.raises(RecipeError, match="recursive alias"):
+        load_recipe(write(tmp_path, "surface: {kind: disk}\nembed: {pins: &p [0, *p]}\n"))
+    with pytest.raises(RecipeError, match="expands to more than"):
+        parse_override("embed.pins=[&a [1,1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a], &c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b], "
+                       "&d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c], &e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d], [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]]")
+
+
+@pytest.mark.parametrize(
+    "text, overrides",
+    [
+        ("surface: {kind: disk, radius: 1.0, edge_length: 2e-1}\n", []),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=2e-1"]),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=+2.0E-1"]),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=.2e0"]),
+    ],
+)
+def test_scientific_notation_is_a_number_in_files_and_in_set(tmp_path, text, overrides):
+    r = load_recipe(write(tmp_path, text), overrides)
+    assert r.surface.edge_length == 0.2
+    assert isinstance(r.surface.edge_length, float)
+
+
+def test_scientific_notation_of_a_count_is_still_refused_where_an_integer_is_expected(tmp_path):
+    with pytest.raises(RecipeError, match="face_budget"):
+        load_recipe(write(tmp_path, "face_budget: 2e6\nsurface: {kind: disk, radius: 1.0}\n"))
