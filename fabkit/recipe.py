@@ -60,7 +60,7 @@ def recipe_model() -> type[BaseModel]:
             )
     return create_model(
         "Recipe",
-        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True),
+        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True, allow_inf_nan=False),
         **fields,
     )
 
@@ -120,14 +120,34 @@ def apply_override(data: dict, path: list[str], value: Any, source: str) -> None
     node[path[-1]] = value
 
 
+#: Names pydantic gives the members of a union in an error's location (``support.orient.list[float].0``).
+_UNION_TAGS = ("int", "float", "str", "bool", "none")
+
+
 def _loc_to_key(loc: tuple, data: dict) -> str:
-    """Dotted key path from a pydantic error location, without the union tag."""
+    """Dotted key path from a pydantic error location, without the union tags."""
     parts = [str(p) for p in loc]
     if len(parts) >= 2 and parts[0] == "surface":
         kind = data.get("surface", {}).get("kind") if isinstance(data.get("surface"), dict) else None
         if parts[1] == str(kind):
             parts.pop(1)
+    parts = [p for p in parts if "[" not in p and p not in _UNION_TAGS]
     return ".".join(parts)
+
+
+def _most_telling(errors: list[dict]) -> dict:
+    """The error to show: for a value a union refused, the member the value's type was meant for.
+
+    ``orient: [.nan, 0, 0]`` fails both as one of 'auto', 'flat', 'none' and
+    as a list of finite floats; the second says what is wrong.
+    """
+
+    def rank(err: dict) -> int:
+        if err["type"] == "literal_error" and not isinstance(err.get("input"), str):
+            return 2
+        return 1 if err["type"].endswith("_type") else 0
+
+    return min(errors, key=rank)
 
 
 def _short(value: Any, limit: int = 60) -> str:
@@ -257,7 +277,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     try:
         validated = model.model_validate(data)
     except ValidationError as exc:
-        raise _error_line(source, exc.errors()[0], data, model) from None
+        raise _error_line(source, _most_telling(exc.errors()), data, model) from None
     recipe = Recipe(validated, Path(path) if path is not None else None)
     _check_across_sections(recipe, source)
     _check_budget(recipe, source)

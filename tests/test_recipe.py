@@ -90,6 +90,10 @@ def test_override_syntax():
         "surface: {kind: disk}\nthicken: {thickness_mm: thick}\n",
         "surface: {kind: teapot}\n",
         "surface: {kind: disk\n",
+        # numbers only in name: refused when the recipe loads, not in the stage that reads them
+        "surface: {kind: disk, radius: 1.0}\nsupport: {orient: [.nan, 0, 0]}\n",
+        "surface: {kind: disk, radius: 1.0}\nvalidate: {printer: {bed_mm: [0, 0, 0]}}\n",
+        "surface: {kind: disk, radius: 1.0}\nthicken: {thickness_mm: .nan}\n",
     ],
 )
 def test_cli_exits_2_with_one_line_and_writes_nothing(tmp_path, text):
@@ -164,3 +168,28 @@ def test_scientific_notation_is_a_number_in_files_and_in_set(tmp_path, text, ove
 def test_scientific_notation_of_a_count_is_still_refused_where_an_integer_is_expected(tmp_path):
     with pytest.raises(RecipeError, match="face_budget"):
         load_recipe(write(tmp_path, "face_budget: 2e6\nsurface: {kind: disk, radius: 1.0}\n"))
+
+
+@pytest.mark.parametrize(
+    "override, key, expect",
+    [
+        ("support.orient=[.nan, 0, 0]", "support.orient.0", "finite"),
+        ("support.orient=[0, .inf, 0]", "support.orient.1", "finite"),
+        ("validate.printer.bed_mm=[0, 0, 0]", "validate.printer.bed_mm.0", "greater than 0"),
+        ("validate.printer.bed_mm=[200, -1, 200]", "validate.printer.bed_mm.1", "greater than 0"),
+        ("validate.printer.bed_mm=[200, 200, .inf]", "validate.printer.bed_mm.2", "finite"),
+        ("thicken.thickness_mm=.nan", "thicken.thickness_mm", "expected a finite number"),
+        ("embed.time_limit_s=.inf", "embed.time_limit_s", "finite"),
+        ("embed.gravity=.nan", "embed.gravity", "finite"),
+        ("embed.floor=.inf", "embed.floor", "finite"),
+        ("surface.radius=.nan", "surface.radius", "finite"),
+        ("validate.printer.nozzle_mm=.nan", "validate.printer.nozzle_mm", "finite"),
+    ],
+)
+def test_every_float_is_finite_and_in_range_when_the_recipe_loads(tmp_path, override, key, expect):
+    with pytest.raises(RecipeError) as info:
+        load_recipe(write(tmp_path, GOOD), [override])
+    line = str(info.value)
+    assert f": {key}: " in line, line
+    message = line.split(f": {key}: ", 1)[1]
+    assert expect in message and "less than or equal" not in message, line

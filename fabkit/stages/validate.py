@@ -29,7 +29,7 @@ class Printer(SectionModel):
         description="printer profile whose limits apply: 'fdm' (nozzle 0.4, layer 0.2, min wall 0.8 mm, overhang 45 deg) "
         "or 'resin' (layer 0.05, min wall 0.4 mm, overhang 30 deg)",
     )
-    bed_mm: Optional[Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
+    bed_mm: Optional[Annotated[list[Annotated[float, Field(gt=0, le=10_000)]], Field(min_length=3, max_length=3)]] = Field(
         None, description="build volume x, y, z, mm (default: the profile's)"
     )
     nozzle_mm: Optional[float] = Field(None, gt=0, le=5, description="nozzle diameter, mm; walls under two widths warn")
