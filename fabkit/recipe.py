@@ -190,7 +190,8 @@ def _allowed_keys(model: type[BaseModel], loc: tuple, data: dict) -> list[str]:
         else:
             return []
     fields = getattr(node, "model_fields", None)
-    return sorted(fields) if fields else []
+    # the recipe's own names: `validate`, not the attribute validate_ that stands for it
+    return sorted(f.alias or name for name, f in fields.items()) if fields else []
 
 
 def _resolve_section(annotation: Any, data: Any) -> Any:
@@ -310,15 +311,25 @@ def _check_budget(recipe: Recipe, source: str) -> None:
 
     try:
         estimate = int(estimate_faces(recipe.surface, base_dir=recipe.base_dir))
+    except (OverflowError, ZeroDivisionError):
+        raise RecipeError(source, "surface.edge_length", "so short that the mesh's faces cannot be counted; raise surface.edge_length") from None
     except (ValueError, ArithmeticError) as exc:
         raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
     if estimate > recipe.face_budget:
         raise RecipeError(
             source,
             "surface.edge_length",
-            f"the mesh would have about {estimate:,} faces, over the budget of {recipe.face_budget:,}; "
+            f"the mesh would have about {count_text(estimate)} faces, over the budget of {recipe.face_budget:,}; "
             "raise surface.edge_length, shrink the region, or raise face_budget",
         )
+
+
+def count_text(n: int) -> str:
+    """A count for a message: ``1,234,567``, or ``1.2e+300`` past a billion (an int of any size)."""
+    if n < 10**9:
+        return f"{n:,}"
+    digits = str(int(n))
+    return f"{digits[0]}.{digits[1]}e+{len(digits) - 1}"
 
 
 def _deep_copy(obj: Any) -> Any:

@@ -164,3 +164,25 @@ def test_hypercycle_about_any_geodesic():
     np.testing.assert_allclose(hb.polyline_length(h), d * np.cosh(0.7), rtol=1e-7)
     feet = f(hb.fermi_to_poincare(s, 0.0))
     np.testing.assert_allclose(hb.poincare_distance(h, feet), 0.7, rtol=1e-10)
+
+
+@pytest.mark.parametrize("curvature", [-1, 1])
+@pytest.mark.parametrize("edge", [1e-3, 1e-5, 1e-8, 1e-12, 1e-150])
+def test_a_small_equilateral_triangle_has_the_euclidean_area(curvature, edge):
+    """Area sqrt(3)/4 e^2 (1 - K e^2 / 8 ...): the direct form pi - 3 alpha cancelled to 0 or below e = 1e-8."""
+    area = float(hb.equilateral_triangle_area(edge, curvature))
+    np.testing.assert_allclose(area, np.sqrt(3) / 4 * edge**2 * (1 + curvature * edge**2 / 8), rtol=1e-9)
+
+
+@pytest.mark.parametrize("curvature", [-1, 0, 1])
+def test_the_face_budget_refuses_a_tiny_edge_length_in_every_curvature(tmp_path, curvature):
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    path = tmp_path / "r.yaml"
+    path.write_text(f"surface: {{kind: disk, radius: 1.0, curvature: {curvature}}}\n")
+    for edge in ("1.0e-8", "1.0e-150", "1.0e-300"):
+        with pytest.raises(RecipeError, match="surface.edge_length") as info:
+            load_recipe(path, [f"surface.edge_length={edge}"])
+        line = str(info.value)
+        assert len(line) < 250, line  # a count of 300 digits is written 7.8e+300

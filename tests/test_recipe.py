@@ -193,3 +193,10 @@ def test_every_float_is_finite_and_in_range_when_the_recipe_loads(tmp_path, over
     assert f": {key}: " in line, line
     message = line.split(f": {key}: ", 1)[1]
     assert expect in message and "less than or equal" not in message, line
+
+
+def test_unknown_top_level_key_lists_the_recipe_names(tmp_path):
+    with pytest.raises(RecipeError, match="unknown key") as info:
+        load_recipe(write(tmp_path, GOOD + "validat: {}\n"))
+    allowed = str(info.value).split("expected one of: ", 1)[1].split(", ")
+    assert "validate" in allowed and "validate_" not in allowed

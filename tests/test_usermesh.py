@@ -1,6 +1,7 @@
 """The mesh kind: a user's file in any model, targets from the metric or the file, checked
 against closed forms, and every kind of broken input refused with a message naming it."""
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -267,3 +268,27 @@ def test_any_small_obj_gives_a_mesh_or_one_clear_error(tmp_path):
         np.testing.assert_allclose(mesh.rest, springs_from_uv(mesh), rtol=1e-12)
 
     check()
+
+
+def test_a_tiny_edge_length_is_refused_by_the_face_budget_before_splitting(repo_root):
+    """0.001 on the heptagon needs 12 splits; the old estimate stopped counting at 8 and the build ran for minutes."""
+    from fabkit.recipe import load_recipe
+
+    recipe = repo_root / "recipes" / "heptagon-mesh.yaml"
+    with pytest.raises(RecipeError, match="over the budget") as info:
+        load_recipe(recipe, ["surface.edge_length=0.001"])
+    assert str(info.value).startswith(f"{recipe}: surface.edge_length: ")
+    assert load_recipe(recipe).surface.edge_length == 0.1  # the gallery's own is well within it
+
+
+def test_mesh_file_errors_name_the_recipe_file(tmp_path):
+    from fabkit.recipe import load_recipe
+
+    (tmp_path / "folder.obj").mkdir()
+    os.mkfifo(tmp_path / "fifo.obj")
+    for path, words in (("folder.obj", "is a folder"), ("missing.obj", "no such file"), ("fifo.obj", "not a regular file")):
+        recipe = tmp_path / f"r-{words.split()[-1]}.yaml"
+        recipe.write_text(f"surface: {{kind: mesh, path: {path}}}\n")
+        with pytest.raises(RecipeError) as info:
+            load_recipe(recipe)
+        assert str(info.value).startswith(f"{recipe}: surface.path: '{path}': {words}"), str(info.value)

@@ -58,16 +58,23 @@ def equilateral_triangle_area(edge, curvature: float = -1.0) -> np.ndarray:
 
     Its angle ``alpha`` has ``cos alpha = cosh e / (1 + cosh e)`` (curvature
     −1; area π − 3α) or ``cos e / (1 + cos e)`` (curvature +1; area 3α − π).
+    Written as ``6 atan(4 s / ((r + √3)(√3 r + 1)))`` with ``s = sinh²(e/2)``,
+    ``r = √(3 + 4 s)`` (curvature +1: ``sin²``, ``√(3 − 4 s)``), the difference
+    of π and 3α without its cancellation: a small triangle's area is
+    √3/4 e² to full precision (the direct form is 0 or negative below e = 1e-8).
     """
     e = np.asarray(edge, dtype=np.float64)
     k = _check_curvature(curvature)
     if k == 0:
         return np.sqrt(3.0) / 4.0 * e**2
+    root3 = np.sqrt(3.0)
     if k < 0:
-        c = np.cosh(e)
-        return np.pi - 3.0 * np.arccos(c / (1.0 + c))
-    c = np.cos(e)
-    return 3.0 * np.arccos(c / (1.0 + c)) - np.pi
+        s = np.sinh(e / 2.0) ** 2
+        r = np.sqrt(3.0 + 4.0 * s)
+    else:
+        s = np.sin(e / 2.0) ** 2
+        r = np.sqrt(3.0 - 4.0 * s)
+    return 6.0 * np.arctan(4.0 * s / ((r + root3) * (root3 * r + 1.0)))
 
 
 def band_area(length, half_width, curvature: float = -1.0) -> np.ndarray:

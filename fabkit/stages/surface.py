@@ -41,6 +41,13 @@ def params(recipe) -> dict:
     return out
 
 
+def check_recipe(recipe, source: str) -> None:
+    """The kind's own recipe-time check, where it has one (``mesh``: the file is there)."""
+    hook = getattr(kind_module(recipe.surface.kind), "check_recipe", None)
+    if hook is not None:
+        hook(recipe.surface, recipe.base_dir, source)
+
+
 def run(params: dict, inputs: dict, progress):
     """Validate ``params`` back into the kind's Section and mesh it."""
     keys = {k: v for k, v in params.items() if not k.startswith("_")}

@@ -41,8 +41,9 @@ from fabkit.surfaces._usermesh_checks import check_domain, check_faces, check_or
 KIND = "mesh"
 SUFFIXES = (".obj", ".ply", ".off")
 _MODEL_CURVATURE = {"poincare_disk": -1, "upper_half_plane": -1, "euclidean_plane": 0, "sphere_stereographic": 1}
-#: at most this many 1-to-4 splits
-MAX_LEVELS = 8
+#: at most this many 1-to-4 splits (4**12 = 16.8 million faces per triangle of the file, past any face budget;
+#: the recipe's face budget refuses a finer edge_length before meshing)
+MAX_LEVELS = 12
 
 
 class Section(CommonSection):
@@ -88,18 +89,35 @@ def model_of(section: Section) -> str:
     return section.model or MODEL_OF_CURVATURE[section.curvature]
 
 
-def resolve_path(section: Section, base_dir=None) -> Path:
-    """The file ``section.path`` names, relative paths taken from ``base_dir`` (the recipe's folder)."""
+def resolve_path(section: Section, base_dir=None, source: str = "recipe") -> Path:
+    """The file ``section.path`` names, relative paths taken from ``base_dir`` (the recipe's folder).
+
+    Raises
+    ------
+    RecipeError
+        Naming ``source`` (the recipe file): no path, not an OBJ, PLY or OFF
+        name, no such file, a folder, or not a regular file (a FIFO would
+        block the read).
+    """
     if not section.path:
-        raise RecipeError("recipe", "surface.path", "is required for kind mesh (an OBJ, PLY or OFF file)")
+        raise RecipeError(source, "surface.path", "is required for kind mesh (an OBJ, PLY or OFF file)")
     p = Path(section.path).expanduser()
     if not p.is_absolute() and base_dir is not None:
         p = Path(base_dir) / p
     if p.suffix.lower() not in SUFFIXES:
-        raise RecipeError("recipe", "surface.path", f"{section.path!r}: expected an OBJ, PLY or OFF file (suffix {', '.join(SUFFIXES)})")
+        raise RecipeError(source, "surface.path", f"{section.path!r}: expected an OBJ, PLY or OFF file (suffix {', '.join(SUFFIXES)})")
+    if p.is_dir():
+        raise RecipeError(source, "surface.path", f"{section.path!r}: is a folder, not a mesh file ({p})")
+    if not p.exists():
+        raise RecipeError(source, "surface.path", f"{section.path!r}: no such file ({p})")
     if not p.is_file():
-        raise RecipeError("recipe", "surface.path", f"{section.path!r}: no such file ({p})")
+        raise RecipeError(source, "surface.path", f"{section.path!r}: not a regular file ({p})")
     return p
+
+
+def check_recipe(section: Section, base_dir, source: str) -> None:
+    """The recipe-time check of the kind: the file must be there (its content is the surface stage's to judge)."""
+    resolve_path(section, base_dir, source)
 
 
 def file_digest(section: Section, base_dir=None) -> str:
@@ -225,6 +243,7 @@ def _split(model: str, z: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np
 
 
 def _levels(model: str, curvature: int, z: np.ndarray, faces: np.ndarray, edge_length: float | None) -> int:
+    """Splits needed until no edge is longer than ``edge_length``, at least (the estimate's; generate verifies)."""
     if edge_length is None:
         return 0
     from fabkit.hyperbolic import distance
@@ -232,8 +251,8 @@ def _levels(model: str, curvature: int, z: np.ndarray, faces: np.ndarray, edge_l
 
     edges, _, _ = unique_edges(faces)
     longest = float(distance(model, z[edges[:, 0]], z[edges[:, 1]], curvature).max())
-    # each split halves the longest edge at most (a bit less in curvature -1); count, then verify in generate
-    return int(min(MAX_LEVELS, max(0, np.ceil(np.log2(longest / edge_length)))))
+    # each split halves the longest edge at most (a bit less in curvature -1)
+    return max(0, int(np.ceil(np.log2(longest / edge_length))))
 
 
 def exact_area(section: Section, base_dir=None) -> float:
@@ -249,13 +268,25 @@ def exact_area(section: Section, base_dir=None) -> float:
 
 
 def estimate_faces(section: Section, base_dir=None) -> int:
-    """Faces of the mesh to be made: the file's, times 4 per split level. 0 if the file cannot be read yet."""
+    """Faces of the mesh to be made, before any split: the file's, times 4 per split level needed.
+
+    At least the region's area over that of an equilateral triangle of side
+    ``edge_length`` too, as no triangle with shorter sides is larger. 0 if
+    the file cannot be read yet (the surface stage then says why).
+    """
     try:
         inp = _load(section, base_dir)
-    except (RecipeError, StageFailed):
-        return 0  # generate() reports the problem with the stage's context
+    except StageFailed:
+        return 0
     lv = _levels(model_of(section), section.curvature, inp.z, inp.faces, section.edge_length)
-    return int(len(inp.faces) * 4**lv)
+    count = len(inp.faces) * 4**lv
+    if section.edge_length is not None and section.lengths == "metric":
+        from fabkit.hyperbolic import equilateral_triangle_area
+
+        tri = float(equilateral_triangle_area(section.edge_length, section.curvature))
+        area = exact_area_of(model_of(section), int(section.curvature), inp.z, inp.faces)
+        count = max(count, int(area / tri) if tri > 0 else count)
+    return count
 
 
 def _face_sides(inp: _Input) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -330,10 +361,17 @@ def generate(section: Section, base_dir=None):
         from fabkit.hyperbolic import distance
         from fabkit.surfaces._common import unique_edges
 
-        while levels < MAX_LEVELS:
+        while True:
             e, _, _ = unique_edges(faces)
-            if float(distance(model, z[e[:, 0]], z[e[:, 1]], K).max()) <= section.edge_length * (1 + 1e-9):
+            longest = float(distance(model, z[e[:, 0]], z[e[:, 1]], K).max())
+            if longest <= section.edge_length * (1 + 1e-9):
                 break
+            if levels == MAX_LEVELS:
+                raise StageFailed(
+                    f"{inp.path.name}: {MAX_LEVELS} splits of every triangle in four ({len(faces):,} faces) leave edges "
+                    f"of {longest:.3g}, longer than edge_length {section.edge_length:g}",
+                    hint="surface.edge_length (raise it)",
+                )
             z, faces = _split(model, z, faces)
             levels += 1
     boundary = _boundary_length(model, K, inp.z, inp.faces)
