@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from fabkit.errors import CacheCorrupt
+from fabkit.errors import CacheCorrupt, OutputError
 
 MAGIC = b"FABKIT-ARTIFACT 1\n"
 
@@ -124,11 +124,16 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part.
 
     The bytes go to a temporary file in the same folder, are flushed to disk,
-    and the file is renamed over ``path``.
+    and the file is renamed over ``path``. A failure to write (read-only,
+    full, a file where the folder should be) raises
+    :class:`~fabkit.errors.OutputError` naming the path and the reason.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(exc.filename or path, exc) from None
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the user's usual mode
         with os.fdopen(fd, "wb") as fh:
@@ -136,11 +141,13 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise OutputError(path, exc) from None  # a full disk, a quota: the environment's, not a bug
         raise
 
 

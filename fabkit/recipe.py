@@ -25,6 +25,8 @@ from fabkit.stages import STAGE_NAMES
 from fabkit.yamlload import load_yaml
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+#: Longest recipe name: it becomes prints/NAME/, NAME.3mf and .NAME.fabkit-new/, within every file system's 255.
+MAX_NAME = 100
 TOP_LEVEL_KEYS = ("name", "face_budget", *STAGE_NAMES)
 
 
@@ -264,6 +266,10 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     if not isinstance(name, str) or not NAME_RE.match(name) or ".." in name:
         raise RecipeError(
             source, "name", f"{_short(name)}: expected a folder name of letters, digits, '.', '_' or '-' (no '/', no '..')"
+        )
+    if len(name) > MAX_NAME:
+        raise RecipeError(
+            source, "name", f"{_short(name)} ({len(name)} characters): expected at most {MAX_NAME}, as it names the print's folder and files"
         )
     if "surface" not in data:
         raise RecipeError(source, "surface", "is required (with at least `kind`, e.g. surface: {kind: disk})")

@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from fabkit import __version__
-from fabkit.artifact import Artifact, atomic_write_bytes, canonical_json, load, save
+from fabkit.artifact import Artifact, canonical_json
+from fabkit.cache import Cache
+from fabkit.folders import require_writable
 from fabkit.errors import CacheCorrupt, FabkitError, OutputError, RecipeError, StageFailed
 from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
@@ -60,6 +60,7 @@ class BuildResult:
     exit_code: int = 0
     published: bool = False
     notes: list[str] = field(default_factory=list)
+    folder: Path | None = None  # prints/NAME/, where the outputs go
 
     @property
     def ran(self) -> list[str]:
@@ -69,70 +70,6 @@ class BuildResult:
 def _stage_key(name: str, version: int, params: dict, inputs: dict[str, str]) -> str:
     text = canonical_json({"stage": name, "version": version, "params": params, "inputs": inputs})
     return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-class Cache:
-    """The content-addressed artifact store."""
-
-    def __init__(self, root: Path):
-        self.root = Path(root)
-
-    def paths(self, stage: str, key: str) -> tuple[Path, Path]:
-        d = self.root / stage
-        return d / f"{key}.art", d / f"{key}.json"
-
-    def meta(self, stage: str, key: str) -> dict | None:
-        """The entry's metadata if the entry is present and the right size, else None."""
-        art, meta = self.paths(stage, key)
-        try:
-            info = json.loads(meta.read_text())
-            if art.stat().st_size != info["size"]:
-                return None
-            return info
-        except (OSError, ValueError, KeyError, TypeError):
-            return None
-
-    def exists_but_damaged(self, stage: str, key: str) -> bool:
-        art, meta = self.paths(stage, key)
-        return (art.exists() or meta.exists()) and self.meta(stage, key) is None
-
-    def load(self, stage: str, key: str) -> Artifact:
-        art, _ = self.paths(stage, key)
-        meta = self.meta(stage, key)
-        if meta is None:
-            raise CacheCorrupt(f"{art}: missing or wrong size")
-        artifact = load(art)
-        timings = meta.get("timings")
-        if isinstance(timings, dict):
-            artifact.timings = {k: v for k, v in timings.items() if isinstance(v, (int, float))}
-        return artifact
-
-    def store(self, stage: str, key: str, artifact: Artifact, seconds: float) -> str:
-        """Save the artifact and its sidecar record (digest, size, run time, the stage's own timings)."""
-        art, meta = self.paths(stage, key)
-        digest = save(artifact, art)
-        record = {"digest": digest, "size": art.stat().st_size, "seconds": round(seconds, 3), "timings": artifact.timings, "fabkit": __version__}
-        atomic_write_bytes(meta, json.dumps(record).encode())
-        return digest
-
-    def record_path(self, name: str) -> Path:
-        return self.root / "recipes" / f"{name}.json"
-
-    def last_record(self, name: str) -> dict:
-        try:
-            return json.loads(self.record_path(name).read_text())
-        except (OSError, ValueError):
-            return {}
-
-    def write_record(self, name: str, plans: list[StagePlan]) -> None:
-        record = {
-            p.name: {"key": p.key, "version": p.version, "params": p.params, "inputs": p.inputs}
-            for p in plans
-            if p.key is not None and p.status in ("cached", "ran", "rebuilt")
-        }
-        old = self.last_record(name)
-        old.update(record)
-        atomic_write_bytes(self.record_path(name), json.dumps(old, sort_keys=True, indent=1).encode())
 
 
 def _changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
@@ -324,11 +261,24 @@ def build(
         result.ok, result.error, result.exit_code = False, str(exc), exc.exit_code
         return result
     result.stages = plans
+    result.folder = prints / recipe.name
     if explain:
+        return result
+    try:
+        if any(p.run for p in plans):  # a build with nothing to run writes nothing to the cache
+            require_writable(cache.root)
+            if until is None:
+                require_writable(prints)
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}; nothing was built"
         return result
     runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
     try:
         runner.execute()
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
+        _finish(cache, recipe, plans, runner, result)
+        return result
     except StageFailed as exc:
         failed = next((p.name for p in plans if p.status == "failed"), "?")
         result.ok, result.exit_code = False, 1
@@ -348,8 +298,13 @@ def build(
     from fabkit.publish import publish
 
     seen = len(runner.notes)
-    result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
-    result.notes.extend(runner.notes[seen:])
+    try:
+        result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
+        return result
+    finally:
+        result.notes.extend(runner.notes[seen:])
     result.ok = bool(result.report.get("ok", False))
     result.exit_code = 0 if result.ok else 1
     if not result.ok:
@@ -359,7 +314,10 @@ def build(
 
 
 def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
-    cache.write_record(recipe.name, plans)
+    try:
+        cache.write_record(recipe.name, plans)
+    except OutputError as exc:  # the record only explains reruns; the build's own error, if any, says more
+        runner.notes.append(f"the build record was not updated: {exc}")
     result.notes.extend(runner.notes)
 
 
