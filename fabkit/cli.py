@@ -164,14 +164,23 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
     import yaml
 
     from fabkit.errors import FabkitError
+    from fabkit.yamlload import load_yaml
 
     printer = {}
     for item in overrides:
         key, sep, value = item.partition("=")
-        if not sep:
+        if not sep or not key.strip():
             _err(f"fabkit: --set {item}: expected KEY=VALUE, e.g. min_wall_mm=1.0")
             sys.exit(ExitCode.USAGE)
-        printer[key.strip()] = yaml.safe_load(value)
+        try:
+            printer[key.strip()] = load_yaml(value, f"--set {item}")
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            _err(f"fabkit: --set {item}: not a valid value ({problem}); e.g. bed_mm=[200,200,200]")
+            sys.exit(ExitCode.USAGE)
+        except FabkitError as exc:
+            _err(f"fabkit: {exc}")
+            sys.exit(exc.exit_code)
     try:
         from fabkit.checkfile import check_file
 

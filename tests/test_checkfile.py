@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import numpy as np
@@ -81,7 +82,7 @@ def test_printer_overrides_reach_the_checks(tmp_path):
     report = check_file(path, printer={"min_wall_mm": 0.25, "nozzle_mm": 0.1})
     th = {c["name"]: c for c in report["checks"]}["thickness"]
     assert th["status"] == "pass" and report["printer"]["min_wall_mm"] == 0.25
-    with pytest.raises(RecipeError, match="--printer"):
+    with pytest.raises(RecipeError, match="--set: wall: unknown printer setting"):
         check_file(path, printer={"wall": 1.0})
 
 
@@ -132,3 +133,122 @@ def test_fabkit_check_exit_codes(tmp_path, name, code):
         assert len(lines) == 1 and "not a mesh" in lines[0]
     else:
         assert ("not printable" in out.stdout) == (code == 1)
+
+
+def _stl_with(tmp_path, name, edit):
+    """The box as binary STL, its records edited by ``edit(records)`` (a (12, 3, 3) float32 view)."""
+    from fabkit.io.stl import stl_bytes
+
+    v, f = S.box()
+    data = bytearray(stl_bytes(np.asarray(v, float), f))
+    rec = np.frombuffer(data, dtype=[("n", "<f4", (3,)), ("v", "<f4", (3, 3)), ("a", "<u2")], offset=84)
+    edit(rec["v"])
+    path = tmp_path / name
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _cli(*args, timeout=120):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "fabkit", *args], capture_output=True, encoding="utf-8", errors="replace", timeout=timeout)
+
+
+def _one_line(proc) -> str:
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_a_triangle_with_nan_or_infinite_coordinates_is_named(tmp_path, value):
+    """trimesh drops such a triangle, so the file was reported as failing the solid check (exit 1)."""
+
+    def poison(v):
+        v[3, 1, 0] = value
+
+    proc = _cli("check", str(_stl_with(tmp_path, "bad.stl", poison)))
+    assert proc.returncode == 2, proc.stdout
+    assert "triangle 3 has NaN or infinite coordinates" in _one_line(proc)
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".ply"])
+def test_nan_coordinates_in_other_formats_are_named(tmp_path, suffix):
+    v, f = S.box()
+    v = np.asarray(v, float).copy()
+    v[int(f[5][0])] = [np.nan, 0.0, 0.0]
+    path = tmp_path / f"bad{suffix}"
+    trimesh.Trimesh(v, f, process=False).export(path)
+    with pytest.raises(InputError, match=r"triangle \d+ has NaN or infinite coordinates") as info:
+        load_mesh(path)
+    assert info.value.exit_code == 2
+
+
+def test_coordinates_of_1e31_are_unusable_not_an_internal_error(tmp_path):
+    """manifold3d 3.5 raised "Values exceed permitted range" in the island check: exit 3."""
+
+    def scale(v):
+        v *= np.float32(1e30)
+
+    proc = _cli("check", str(_stl_with(tmp_path, "huge.stl", scale)))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "coordinates reach 2e+31" in _one_line(proc)
+
+
+def test_a_header_promising_more_triangles_than_the_file_holds_says_both(tmp_path):
+    path = _stl_with(tmp_path, "cut.stl", lambda v: None)
+    path.write_bytes(path.read_bytes()[: 84 + 50 * 5 + 20])
+    with pytest.raises(InputError) as info:
+        load_mesh(path)
+    message = str(info.value)
+    assert "header promises 12 triangles (684 bytes)" in message and "354 bytes, 5 whole triangles" in message, message
+
+
+@pytest.mark.parametrize(
+    "setting, words",
+    [
+        ("bed_mm=[1,", "not a valid value"),
+        ("bed_mm=abc", "bed_mm: expected 3 finite positive sizes"),
+        ("bed_mm=[200, 200, .nan]", "bed_mm: expected 3 finite positive sizes"),
+        ("bed_mm=[200, 200]", "bed_mm: expected 3 finite positive sizes"),
+        ("min_wall_mm=.inf", "min_wall_mm: expected a finite positive length"),
+        ("nozzle_mm=.nan", "nozzle_mm: expected a finite positive length"),
+        ("layer_mm=thin", "layer_mm: expected a finite positive length"),
+        ("overhang_deg=.nan", "overhang_deg: expected an angle"),
+    ],
+)
+def test_bad_check_settings_are_usage_errors(tmp_path, setting, words):
+    from click.testing import CliRunner
+
+    from fabkit.cli import cli
+
+    path = write(tmp_path, "box.stl", S.box())
+    res = CliRunner().invoke(cli, ["check", str(path), "--set", setting])
+    assert res.exit_code == 2, (res.output, res.exception)
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], res.output
+
+
+def test_settings_in_scientific_notation_are_numbers(tmp_path):
+    report = check_file(write(tmp_path, "box.stl", S.box()), printer={"min_wall_mm": 5e-1})
+    assert report["printer"]["min_wall_mm"] == 0.5
+    from click.testing import CliRunner
+
+    from fabkit.cli import cli
+
+    res = CliRunner().invoke(cli, ["check", str(tmp_path / "box.stl"), "--set", "bed_mm=[2e2, 2e2, 2e2]", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["printer"]["bed_mm"] == [200.0, 200.0, 200.0]
+
+
+def test_a_fifo_is_refused_not_waited_on(tmp_path):
+    """Opening a FIFO for reading blocks until a writer comes: the check blocked forever. The timeout only guards the test."""
+    import os
+
+    fifo = tmp_path / "model.stl"
+    os.mkfifo(fifo)
+    proc = _cli("check", str(fifo), timeout=60)
+    assert proc.returncode == 2
+    assert "not a regular file" in _one_line(proc)

@@ -9,6 +9,7 @@ module constants, each documented with its unit.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from fabkit.constants import MATERIALS, PRINTER_PROFILES
@@ -83,18 +84,28 @@ def resolve_printer(profile: str = "fdm", overrides: dict | None = None, source:
         if key not in PRINTER_KEYS:
             raise RecipeError(source, key, f"unknown printer setting; expected one of {list(PRINTER_KEYS)}")
         out[key] = value
-    bed = [float(x) for x in out["bed_mm"]]
-    if len(bed) != 3 or min(bed) <= 0:
-        raise RecipeError(source, "bed_mm", f"expected 3 positive sizes in mm, got {out['bed_mm']!r}")
-    out["bed_mm"] = bed
+    bed = out["bed_mm"]
+    if not isinstance(bed, (list, tuple)) or len(bed) != 3 or not all(_finite(x) and x > 0 for x in bed):
+        raise RecipeError(source, "bed_mm", f"expected 3 finite positive sizes in mm, e.g. [250, 210, 210], got {_shown(bed)}")
+    out["bed_mm"] = [float(x) for x in bed]
     for key in ("nozzle_mm", "layer_mm", "min_wall_mm"):
+        if not (_finite(out[key]) and out[key] > 0):
+            raise RecipeError(source, key, f"expected a finite positive length in mm, got {_shown(out[key])}")
         out[key] = float(out[key])
-        if not out[key] > 0:
-            raise RecipeError(source, key, f"expected a positive length in mm, got {out[key]!r}")
+    if not (_finite(out["overhang_deg"]) and 0 < out["overhang_deg"] < 90):
+        raise RecipeError(source, "overhang_deg", f"expected an angle from vertical in (0, 90) degrees, got {_shown(out['overhang_deg'])}")
     out["overhang_deg"] = float(out["overhang_deg"])
-    if not 0 < out["overhang_deg"] < 90:
-        raise RecipeError(source, "overhang_deg", f"expected an angle from vertical in (0, 90) degrees, got {out['overhang_deg']!r}")
     return out
+
+
+def _finite(value: Any) -> bool:
+    """A real number (not a bool, not a string) that is finite."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 #: The material assumed for each printer profile when none is named.
