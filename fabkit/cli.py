@@ -59,6 +59,20 @@ def cli() -> None:
     fabkit check model.stl                     printability report for any STL
     fabkit recipes                             list the ready recipes
     """
+    _quiet_numerics()
+
+
+def _quiet_numerics() -> None:
+    """numpy's RuntimeWarnings (overflow, invalid value) say nothing a user can act on; FABKIT_DEBUG=1 shows them.
+
+    The environment variable reaches the processes of ``-j`` too.
+    """
+    if os.environ.get("FABKIT_DEBUG"):
+        return
+    import warnings
+
+    warnings.simplefilter("ignore", RuntimeWarning)
+    os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
 
 
 @cli.command()
@@ -77,8 +91,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
     Only the stages whose inputs changed rerun; the rest come from the cache.
     """
     from fabkit.progress import LiveProgress
-    from fabkit.runner import build as run_build
-    from fabkit.runner import build_many
+    from fabkit.runner import build_guarded, build_many
 
     console = _console(quiet)
     live = console.is_terminal and not quiet
@@ -102,7 +115,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
             for r in recipes:
                 if not explain and not quiet:
                     console.print(f"[bold]{r}[/]")
-                results.append(run_build(r, progress_factory=progress_factory, on_stage=on_stage, **kwargs))
+                results.append(build_guarded(r, progress_factory=progress_factory, on_stage=on_stage, **kwargs))
                 _report_result(console, results[-1], explain, quiet, show_stages=False)
         else:
             results = build_many(list(recipes), jobs, **kwargs)
@@ -124,7 +137,7 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
         _err(f"fabkit: {res.error}")
         return
     if explain:
-        console.print(f"[bold]{res.recipe}[/] (prints/{res.name}/)")
+        console.print(f"[bold]{res.recipe}[/] ({res.folder or Path('prints') / res.name}/)")
         for p in res.stages:
             if p.run:
                 console.print(f"  {p.name:9s} [yellow]would run[/]   {p.reason}")

@@ -11,6 +11,7 @@ the key path, the value and what was expected.
 
 from __future__ import annotations
 
+import math
 import re
 from functools import lru_cache
 from pathlib import Path
@@ -313,29 +314,38 @@ def surface_kinds() -> list[str]:
 
 
 def _check_budget(recipe: Recipe, source: str) -> None:
+    """Refuse a mesh estimated past ``face_budget`` before anything is meshed (extreme sizes included, without numpy's warnings)."""
+    import numpy as np
+
     from fabkit.surfaces import estimate_faces
 
-    try:
-        estimate = int(estimate_faces(recipe.surface, base_dir=recipe.base_dir))
-    except (OverflowError, ZeroDivisionError):
-        raise RecipeError(source, "surface.edge_length", "so short that the mesh's faces cannot be counted; raise surface.edge_length") from None
-    except (ValueError, ArithmeticError) as exc:
-        raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
+    with np.errstate(all="ignore"):
+        try:
+            estimate = estimate_faces(recipe.surface, base_dir=recipe.base_dir)
+        except (OverflowError, ZeroDivisionError):
+            estimate = math.inf
+        except (ValueError, ArithmeticError) as exc:
+            raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
+    if estimate != estimate:  # NaN
+        raise RecipeError(source, "surface", "cannot estimate the mesh size: the region's size or the edge length is out of range")
     if estimate > recipe.face_budget:
         raise RecipeError(
             source,
             "surface.edge_length",
-            f"the mesh would have about {count_text(estimate)} faces, over the budget of {recipe.face_budget:,}; "
+            f"the mesh would have {count_text(estimate)} faces, over the budget of {recipe.face_budget:,}; "
             "raise surface.edge_length, shrink the region, or raise face_budget",
         )
 
 
-def count_text(n: int) -> str:
-    """A count for a message: ``1,234,567``, or ``1.2e+300`` past a billion (an int of any size)."""
+def count_text(n: int | float) -> str:
+    """An estimated count for a message: ``about 1,234,567``, ``about 1.2e+300`` past a billion (an int of any
+    size), ``more than 1e+308`` for inf."""
+    if n == math.inf:
+        return "more than 1e+308"
     if n < 10**9:
-        return f"{n:,}"
+        return f"about {int(n):,}"
     digits = str(int(n))
-    return f"{digits[0]}.{digits[1]}e+{len(digits) - 1}"
+    return f"about {digits[0]}.{digits[1]}e+{len(digits) - 1}"
 
 
 def _deep_copy(obj: Any) -> Any:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +47,7 @@ class StagePlan:
     digest: str | None = None  # of the cached artifact, when there is one
     seconds: float | None = None  # how long it ran (this build or when cached)
     status: str = "pending"  # cached | ran | rebuilt | failed | skipped
+    corrupt: bool = False  # its cache entry was found damaged: it is rebuilt
 
 
 @dataclass
@@ -116,15 +118,16 @@ def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None
             continue
         key = _stage_key(spec.name, version, params, inputs)
         meta = cache.meta(spec.name, key)
+        corrupt = False
         if force:
             run, reason = True, "forced (--force)"
         elif meta is not None:
             run, reason = False, "up to date"
         elif cache.exists_but_damaged(spec.name, key):
-            run, reason = True, "cache entry corrupt (truncated or altered): rebuilding"
+            run, reason, corrupt = True, "cache entry corrupt (truncated or altered): rebuilding", True
         else:
             run, reason = True, _why(spec.name, params, version, inputs, last)
-        p = StagePlan(spec.name, key, params, version, inputs, run, reason)
+        p = StagePlan(spec.name, key, params, version, inputs, run, reason, corrupt=corrupt)
         if meta is not None and not force:
             p.digest = meta["digest"]
             p.seconds = meta.get("seconds")
@@ -158,7 +161,7 @@ class Runner:
                 return art
             except CacheCorrupt as exc:
                 self.notes.append(f"{name}: cache entry corrupt ({exc}); rebuilt")
-                p.run, p.reason = True, "cache entry corrupt: rebuilt"
+                p.run, p.reason, p.corrupt = True, "cache entry corrupt: rebuilt", True
         self._run(p)
         return self.artifacts[name]
 
@@ -189,16 +192,23 @@ class Runner:
                 raise
         p.seconds = time.perf_counter() - t0
         p.digest = self.cache.store(p.name, p.key, art, p.seconds)
-        p.status = "rebuilt" if "corrupt" in p.reason else "ran"
+        p.status = "rebuilt" if p.corrupt else "ran"
         self.artifacts[p.name] = art
         self.on_stage(p)
 
-    def execute(self) -> None:
+    def execute(self, load_cached: bool = True) -> None:
+        """Resolve every stage in order, reporting each once through ``on_stage``.
+
+        With ``load_cached`` (whenever a stage runs or the outputs must be
+        written), a cached stage's artifact is loaded, and so checked against
+        its digest, before the stage is reported: an entry found damaged is
+        rebuilt and reported once, as rebuilt, not first as cached.
+        """
         for name in self.order:
             p = self.plans[name]
-            if p.run:
+            if p.run or load_cached:
                 self.artifact(name)
-            else:
+            if p.status == "pending":  # came from the cache (a run reports itself)
                 p.status = "cached"
                 self.on_stage(p)
 
@@ -274,7 +284,7 @@ def build(
         return result
     runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
     try:
-        runner.execute()
+        runner.execute(load_cached=_artifacts_needed(plans, until, result.folder))
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
         _finish(cache, recipe, plans, runner, result)
@@ -293,7 +303,7 @@ def build(
         return result
     _finish(cache, recipe, plans, runner, result)
     if until is not None:
-        result.notes.append(f"stopped after {until} (--until): prints/{recipe.name}/ left as it was")
+        result.notes.append(f"stopped after {until} (--until): {result.folder}/ left as it was")
         return result
     from fabkit.publish import publish
 
@@ -309,8 +319,19 @@ def build(
     result.exit_code = 0 if result.ok else 1
     if not result.ok:
         failing = [c["name"] for c in result.report.get("checks", []) if c.get("status") == "fail"]
-        result.error = f"{recipe.path}: the print fails these checks: {', '.join(failing)} (see prints/{recipe.name}/report.html)"
+        result.error = f"{recipe.path}: the print fails these checks: {', '.join(failing)} (see {result.folder}/report.html)"
     return result
+
+
+def _artifacts_needed(plans: list[StagePlan], until: str | None, folder: Path) -> bool:
+    """Whether the build reads cached artifacts: when a stage runs, or the outputs must be (re)written."""
+    if any(p.run for p in plans):
+        return True
+    if until is not None:
+        return False
+    from fabkit.printfolder import verify
+
+    return verify(folder, {p.name: p.key for p in plans})[0] is not None
 
 
 def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
@@ -322,15 +343,45 @@ def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner
 
 
 def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
-    """Build several recipes, ``jobs`` at a time in separate processes; results in input order."""
+    """Build several recipes, ``jobs`` at a time in separate processes; results in input order.
+
+    A recipe whose build breaks inside fabkit (a bug, a worker process that
+    died) gets a result of its own with exit code 3; the others' results are
+    kept.
+    """
     if jobs <= 1 or len(recipes) <= 1:
-        return [build(r, **kwargs) for r in recipes]
+        return [build_guarded(r, **kwargs) for r in recipes]
     from concurrent.futures import ProcessPoolExecutor
 
     kwargs = {k: v for k, v in kwargs.items() if k not in ("progress_factory", "on_stage")}
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(build, r, **kwargs) for r in recipes]
-        return [f.result() for f in futures]
+        futures = [pool.submit(build_guarded, r, **kwargs) for r in recipes]
+        results = []
+        for r, f in zip(recipes, futures):
+            try:
+                results.append(f.result())
+            except Exception as exc:  # the worker itself died (killed, out of memory)
+                results.append(internal_error_result(r, exc))
+        return results
+
+
+def build_guarded(recipe_path, **kwargs) -> BuildResult:
+    """:func:`build`, with an internal error turned into a result of exit code 3 instead of an exception."""
+    try:
+        return build(recipe_path, **kwargs)
+    except Exception as exc:  # a bug in fabkit: this recipe's result says so, the others go on
+        return internal_error_result(recipe_path, exc)
+
+
+def internal_error_result(recipe_path, exc: BaseException) -> BuildResult:
+    name = Path(str(recipe_path)).stem
+    result = BuildResult(recipe=str(recipe_path), name=name, ok=False, exit_code=3)
+    result.error = f"{recipe_path}: internal error: {type(exc).__name__}: {exc} (this is a bug in fabkit; rerun with FABKIT_DEBUG=1 and -j 1 for the traceback)"
+    if os.environ.get("FABKIT_DEBUG"):
+        import traceback
+
+        result.error += "\n" + "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    return result
 
 
 def clean(name: str | None = None, *, cache_dir: str | Path | None = None, prints_dir: str | Path | None = None) -> list[Path]:

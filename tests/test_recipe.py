@@ -200,3 +200,16 @@ def test_unknown_top_level_key_lists_the_recipe_names(tmp_path):
         load_recipe(write(tmp_path, GOOD + "validat: {}\n"))
     allowed = str(info.value).split("expected one of: ", 1)[1].split(", ")
     assert "validate" in allowed and "validate_" not in allowed
+
+
+@pytest.mark.parametrize("override", ["surface.radius=800", "surface.radius=1.0e300"])
+def test_a_region_too_large_to_count_is_one_line_without_numpy_warnings(tmp_path, override):
+    path = write(tmp_path, GOOD)
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(path), "-n", "--set", override],
+        cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace", timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Warning" not in proc.stderr, proc.stderr
+    assert "more than 1e+308 faces, over the budget" in lines[0]

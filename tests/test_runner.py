@@ -168,3 +168,47 @@ def test_parallel_builds(tmp_path, tiny_recipe):
     assert [r.name for r in results] == ["tiny", "other"]
     assert (tmp_path / "prints" / "other" / "other.stl").exists()
     assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
+
+
+def test_an_internal_error_in_one_recipe_keeps_the_others_result(built):
+    """With -j 2, an exception in one build used to propagate out of build_many and lose every result."""
+    from fabkit.runner import build_many
+
+    tmp, recipe, first = built
+    results = build_many([str(recipe), None], 2, cache_dir=tmp / "cache", prints_dir=tmp / "prints")
+    assert [r.exit_code for r in results] == [first.exit_code, 3]
+    assert results[0].ran == [] and results[0].report is not None
+    assert "internal error: TypeError" in results[1].error and "bug in fabkit" in results[1].error
+
+
+def test_a_damaged_cache_entry_found_when_loading_is_reported_once(built, tmp_path):
+    """An entry of the right size but altered bytes is only found when loaded: its stage is reported once, as rebuilt."""
+    tmp, recipe, first = built
+    cache, prints = tmp_path / "cache", tmp_path / "prints"
+    shutil.copytree(tmp / "cache", cache)
+    shutil.copytree(tmp / "prints", prints)
+    stl = sha(prints / "tiny" / "tiny.stl")
+    run_b = build(recipe, overrides=["thicken.thickness_mm=2"], cache_dir=cache, prints_dir=prints)
+    assert run_b.published  # the folder now holds the other variant, so building A again must load A's entries
+    key = next(p.key for p in first.stages if p.name == "support")
+    art = cache / "support" / f"{key}.art"
+    data = bytearray(art.read_bytes())
+    data[-1] ^= 0xFF
+    art.write_bytes(bytes(data))
+    seen = []
+    res = build(recipe, cache_dir=cache, prints_dir=prints, on_stage=lambda p: seen.append((p.name, p.status)))
+    assert [name for name, _ in seen] == ALL, seen
+    assert dict(seen)["support"] == "rebuilt"
+    assert sha(prints / "tiny" / "tiny.stl") == stl
+
+
+def test_explain_names_the_prints_folder_it_was_given(built, tmp_path):
+    from click.testing import CliRunner
+
+    from fabkit.cli import cli
+
+    tmp, recipe, _ = built
+    res = CliRunner().invoke(cli, ["build", str(recipe), "-n", "--cache", str(tmp / "cache"), "--prints", str(tmp_path / "elsewhere")])
+    assert res.exit_code == 0, res.output
+    assert f"({tmp_path / 'elsewhere' / 'tiny'}/)" in res.output
+    assert "(prints/tiny/)" not in res.output

@@ -69,7 +69,7 @@ def equilateral_triangle_area(edge, curvature: float = -1.0) -> np.ndarray:
         return np.sqrt(3.0) / 4.0 * e**2
     root3 = np.sqrt(3.0)
     if k < 0:
-        s = np.sinh(e / 2.0) ** 2
+        s = np.sinh(np.minimum(e, 100.0) / 2.0) ** 2  # past e = 100 the area is pi to the last bit
         r = np.sqrt(3.0 + 4.0 * s)
     else:
         s = np.sin(e / 2.0) ** 2

@@ -14,6 +14,8 @@ recipe schema, the face budget check and the surface stage call.
 
 from __future__ import annotations
 
+import math
+
 import importlib
 from types import ModuleType
 
@@ -72,7 +74,7 @@ def _with_base_dir(fn, section, base_dir):
     return fn(section)
 
 
-def estimate_faces(section, base_dir=None) -> int:
+def estimate_faces(section, base_dir=None) -> int | float:
     """Faces the section's mesh will have, about: area / area of an equilateral triangle of the edge length
     (for ``mesh: quad``, two faces per square of side the edge length).
 
@@ -87,10 +89,10 @@ def estimate_faces(section, base_dir=None) -> int:
 
     curvature = getattr(section, "curvature", -1)
     e = _default_edge(section)
-    if getattr(section, "mesh", "triangle") == "quad":
-        return int(round(2 * mod.exact_area(section) / e**2))
-    tri = float(equilateral_triangle_area(e, curvature))
-    return int(round(mod.exact_area(section) / tri))
+    area = float(mod.exact_area(section))
+    cell = e**2 / 2 if getattr(section, "mesh", "triangle") == "quad" else float(equilateral_triangle_area(e, curvature))
+    count = area / cell if cell > 0 else math.inf
+    return int(round(count)) if math.isfinite(count) else count  # inf: past counting (the budget refuses it)
 
 
 def generate(section, base_dir=None):
