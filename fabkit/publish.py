@@ -31,18 +31,19 @@ def outputs_for(name: str) -> list[str]:
     return [f"{name}.stl", f"{name}.3mf", "surface.ply", "report.html", "report.json"]
 
 
-def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path], dict, bool]:
+def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> tuple[list[Path], dict, bool]:
     """Write the print, the embedded surface and the report; returns (paths, report, whether anything was written).
 
     Nothing is written when the folder already holds this build's files as
-    recorded. Otherwise the folder is replaced as a whole under the print's
-    lock; a note on ``runner.notes`` says why it was republished when it held
-    a damaged copy of this build.
+    recorded (``verified``: what :func:`fabkit.printfolder.verify` said of it
+    already, if the caller asked). Otherwise the folder is replaced as a whole
+    under the print's lock; a note on ``runner.notes`` says why it was
+    republished when it held a damaged copy of this build.
     """
     folder = Path(folder)
     prints, name = folder.parent, folder.name
     keys = {stage: runner.plans[stage].key for stage in runner.order}
-    why, report = printfolder.verify(folder, keys, read="report.json")
+    why, report = verified if verified is not None else printfolder.verify(folder, keys, read="report.json")
     if why is None and not printfolder.has_leftovers(prints, name):
         return _up_to_date(folder, report)
     with printfolder.locked(prints, name):

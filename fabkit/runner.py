@@ -284,7 +284,9 @@ def build(
         return result
     runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
     try:
-        runner.execute(load_cached=_artifacts_needed(plans, until, result.folder))
+        published = _published(plans, until, result.folder)
+        # cached artifacts are read when a stage runs or the outputs must be written
+        runner.execute(load_cached=any(p.run for p in plans) or (published is not None and published[0] is not None))
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
         _finish(cache, recipe, plans, runner, result)
@@ -309,7 +311,7 @@ def build(
 
     seen = len(runner.notes)
     try:
-        result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
+        result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name, verified=published)
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
         return result
@@ -323,15 +325,14 @@ def build(
     return result
 
 
-def _artifacts_needed(plans: list[StagePlan], until: str | None, folder: Path) -> bool:
-    """Whether the build reads cached artifacts: when a stage runs, or the outputs must be (re)written."""
-    if any(p.run for p in plans):
-        return True
-    if until is not None:
-        return False
+def _published(plans: list[StagePlan], until: str | None, folder: Path) -> tuple[str | None, bytes | None] | None:
+    """When no stage runs, whether prints/NAME/ already holds this build: :func:`fabkit.printfolder.verify`'s
+    (why not, report.json's bytes); None when a stage runs or nothing is to be published."""
+    if any(p.run for p in plans) or until is not None:
+        return None
     from fabkit.printfolder import verify
 
-    return verify(folder, {p.name: p.key for p in plans})[0] is not None
+    return verify(folder, {p.name: p.key for p in plans}, read="report.json")
 
 
 def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
