@@ -65,14 +65,13 @@ def cli() -> None:
 def _quiet_numerics() -> None:
     """numpy's RuntimeWarnings (overflow, invalid value) say nothing a user can act on; FABKIT_DEBUG=1 shows them.
 
-    The environment variable reaches the processes of ``-j`` too.
+    The processes of ``-j`` take the same filters (:func:`fabkit.runner.build_many`).
     """
     if os.environ.get("FABKIT_DEBUG"):
         return
     import warnings
 
     warnings.simplefilter("ignore", RuntimeWarning)
-    os.environ.setdefault("PYTHONWARNINGS", "ignore::RuntimeWarning")
 
 
 @cli.command()

@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -355,7 +356,7 @@ def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
     from concurrent.futures import ProcessPoolExecutor
 
     kwargs = {k: v for k, v in kwargs.items() if k not in ("progress_factory", "on_stage")}
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, initializer=_take_warning_filters, initargs=(list(warnings.filters),)) as pool:
         futures = [pool.submit(build_guarded, r, **kwargs) for r in recipes]
         results = []
         for r, f in zip(recipes, futures):
@@ -364,6 +365,11 @@ def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
             except Exception as exc:  # the worker itself died (killed, out of memory)
                 results.append(internal_error_result(r, exc))
         return results
+
+
+def _take_warning_filters(filters: list) -> None:
+    """In a worker of :func:`build_many`: the parent's warning filters (the CLI hides numpy's RuntimeWarnings)."""
+    warnings.filters[:] = filters
 
 
 def build_guarded(recipe_path, **kwargs) -> BuildResult:
@@ -429,7 +435,12 @@ def _clean_cache(root: Path) -> list[Path]:
         return []
     if not root.is_dir():
         raise RecipeError("fabkit clean", str(root), "is a file, not a fabkit cache")
-    foreign = sorted(e.name for e in root.iterdir() if e.name not in (*STAGE_NAMES, "recipes") or not e.is_dir() or e.is_symlink())
+    # what fabkit writes there: a folder per stage, the recipes' records, and (killed) write probes
+    foreign = sorted(
+        e.name
+        for e in root.iterdir()
+        if not e.name.startswith(".fabkit-probe-") and (e.name not in (*STAGE_NAMES, "recipes") or not e.is_dir() or e.is_symlink())
+    )
     if foreign:
         shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
         raise RecipeError("fabkit clean", str(root), f"holds {shown}, which fabkit did not write: not a fabkit cache, so it is left alone")
