@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 from fabkit import __version__
 from fabkit.artifact import Artifact, atomic_write_bytes, load, save
-from fabkit.errors import CacheCorrupt
+from fabkit.errors import CacheCorrupt, OutputError, RecipeError
 
 if TYPE_CHECKING:
     from fabkit.runner import StagePlan
@@ -104,4 +104,37 @@ class Cache:
             return  # a build with nothing to do writes nothing: a read-only cache serves it
         atomic_write_bytes(self.record_path(name), json.dumps(merged, sort_keys=True, indent=1).encode())
 
+    def remove(self) -> list[Path]:
+        """``fabkit clean``: remove the cache folder, if it is one (every entry a stage's folder or the recipes' records).
 
+        Raises
+        ------
+        RecipeError
+            The folder is a link, a file, or holds what fabkit did not write
+            (``--cache .`` must not empty a project).
+        """
+        import shutil
+
+        from fabkit.stages import STAGE_NAMES
+
+        root = self.root
+        if root.is_symlink():
+            raise RecipeError("fabkit clean", str(root), "is a symbolic link; remove the cache it points to yourself")
+        if not root.exists():
+            return []
+        if not root.is_dir():
+            raise RecipeError("fabkit clean", str(root), "is a file, not a fabkit cache")
+        # what fabkit writes there: a folder per stage, the recipes' records, and (killed) write probes
+        foreign = sorted(
+            e.name
+            for e in root.iterdir()
+            if not e.name.startswith(".fabkit-probe-") and (e.name not in (*STAGE_NAMES, "recipes") or not e.is_dir() or e.is_symlink())
+        )
+        if foreign:
+            shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+            raise RecipeError("fabkit clean", str(root), f"holds {shown}, which fabkit did not write: not a fabkit cache, so it is left alone")
+        try:
+            shutil.rmtree(root)
+        except OSError as exc:
+            raise OutputError(exc.filename or root, exc) from None
+        return [root]

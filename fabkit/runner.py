@@ -411,7 +411,7 @@ def clean(name: str | None = None, *, cache_dir: str | Path | None = None, print
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
     prints = Path(prints_dir) if prints_dir else PRINTS_DIR
     if name is None:
-        return _clean_cache(cache.root)
+        return cache.remove()
     if not NAME_RE.match(name) or ".." in name:
         raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected the name of a print in {prints}/ (letters, digits, '.', '_', '-'), not a path")
     removed = printfolder.remove(prints, name)
@@ -423,29 +423,3 @@ def clean(name: str | None = None, *, cache_dir: str | Path | None = None, print
             raise OutputError(record, exc) from None
         removed.append(record)
     return removed
-
-
-def _clean_cache(root: Path) -> list[Path]:
-    """Remove the cache folder, if it is one: every entry a stage's folder or the recipes' records."""
-    import shutil
-
-    if root.is_symlink():
-        raise RecipeError("fabkit clean", str(root), "is a symbolic link; remove the cache it points to yourself")
-    if not root.exists():
-        return []
-    if not root.is_dir():
-        raise RecipeError("fabkit clean", str(root), "is a file, not a fabkit cache")
-    # what fabkit writes there: a folder per stage, the recipes' records, and (killed) write probes
-    foreign = sorted(
-        e.name
-        for e in root.iterdir()
-        if not e.name.startswith(".fabkit-probe-") and (e.name not in (*STAGE_NAMES, "recipes") or not e.is_dir() or e.is_symlink())
-    )
-    if foreign:
-        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
-        raise RecipeError("fabkit clean", str(root), f"holds {shown}, which fabkit did not write: not a fabkit cache, so it is left alone")
-    try:
-        shutil.rmtree(root)
-    except OSError as exc:
-        raise OutputError(exc.filename or root, exc) from None
-    return [root]

@@ -197,6 +197,7 @@ def test_a_damaged_cache_entry_found_when_loading_is_reported_once(built, tmp_pa
     art.write_bytes(bytes(data))
     seen = []
     res = build(recipe, cache_dir=cache, prints_dir=prints, on_stage=lambda p: seen.append((p.name, p.status)))
+    assert res.exit_code == first.exit_code and res.published
     assert [name for name, _ in seen] == ALL, seen
     assert dict(seen)["support"] == "rebuilt"
     assert sha(prints / "tiny" / "tiny.stl") == stl
