@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from fabkit.errors import CacheCorrupt
+from fabkit.errors import CacheCorrupt, OutputError
 
 MAGIC = b"FABKIT-ARTIFACT 1\n"
 
@@ -30,10 +30,26 @@ os.umask(_UMASK)
 
 @dataclass
 class Artifact:
-    """Named arrays plus a JSON-able info dict."""
+    """Named arrays plus a JSON-able info dict.
+
+    ``timings`` holds the wall-clock figures of the run that made it (seconds
+    by name). They are not part of its bytes or its digest: two runs of a stage
+    on the same input give the same artifact however long each took, so the
+    stages after it keep their cache keys. The cache keeps them in the entry's
+    sidecar record.
+    """
 
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def take_timings(art: Artifact, *keys: str) -> Artifact:
+    """Move the wall-clock figures ``keys`` from ``art.info`` to ``art.timings``; returns ``art``."""
+    for key in keys:
+        if key in art.info:
+            art.timings[key] = art.info.pop(key)
+    return art
 
 
 def _json_default(obj: Any) -> Any:
@@ -108,11 +124,16 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never a part.
 
     The bytes go to a temporary file in the same folder, are flushed to disk,
-    and the file is renamed over ``path``.
+    and the file is renamed over ``path``. A failure to write (read-only,
+    full, a file where the folder should be) raises
+    :class:`~fabkit.errors.OutputError` naming the path and the reason.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(exc.filename or path, exc) from None
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the user's usual mode
         with os.fdopen(fd, "wb") as fh:
@@ -120,11 +141,13 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
+        if isinstance(exc, OSError):
+            raise OutputError(path, exc) from None  # a full disk, a quota: the environment's, not a bug
         raise
 
 

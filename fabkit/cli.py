@@ -59,6 +59,19 @@ def cli() -> None:
     fabkit check model.stl                     printability report for any STL
     fabkit recipes                             list the ready recipes
     """
+    _quiet_numerics()
+
+
+def _quiet_numerics() -> None:
+    """numpy's RuntimeWarnings (overflow, invalid value) say nothing a user can act on; FABKIT_DEBUG=1 shows them.
+
+    The processes of ``-j`` take the same filters (:func:`fabkit.runner.build_many`).
+    """
+    if os.environ.get("FABKIT_DEBUG"):
+        return
+    import warnings
+
+    warnings.simplefilter("ignore", RuntimeWarning)
 
 
 @cli.command()
@@ -78,8 +91,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
     Only the stages whose inputs changed rerun; the rest come from the cache.
     """
     from fabkit.progress import LiveProgress
-    from fabkit.runner import build as run_build
-    from fabkit.runner import build_many
+    from fabkit.runner import build_guarded, build_many
 
     console = _console(quiet)
     live = console.is_terminal and not quiet
@@ -103,7 +115,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
             for r in recipes:
                 if not explain and not quiet:
                     console.print(f"[bold]{r}[/]")
-                results.append(run_build(r, progress_factory=progress_factory, on_stage=on_stage, **kwargs))
+                results.append(build_guarded(r, progress_factory=progress_factory, on_stage=on_stage, **kwargs))
                 _report_result(console, results[-1], explain, quiet, show_stages=False)
         else:
             results = build_many(list(recipes), jobs, **kwargs)
@@ -125,7 +137,7 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
         _err(f"fabkit: {res.error}")
         return
     if explain:
-        console.print(f"[bold]{res.recipe}[/] (prints/{res.name}/)")
+        console.print(f"[bold]{res.recipe}[/] ({res.folder or Path('prints') / res.name}/)")
         for p in res.stages:
             if p.run:
                 console.print(f"  {p.name:9s} [yellow]would run[/]   {p.reason}")
@@ -170,14 +182,23 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
     import yaml
 
     from fabkit.errors import FabkitError
+    from fabkit.yamlload import load_yaml
 
     printer = {}
     for item in overrides:
         key, sep, value = item.partition("=")
-        if not sep:
+        if not sep or not key.strip():
             _err(f"fabkit: --set {item}: expected KEY=VALUE, e.g. min_wall_mm=1.0")
             sys.exit(ExitCode.USAGE)
-        printer[key.strip()] = yaml.safe_load(value)
+        try:
+            printer[key.strip()] = load_yaml(value, f"--set {item}")
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            _err(f"fabkit: --set {item}: not a valid value ({problem}); e.g. bed_mm=[200,200,200]")
+            sys.exit(ExitCode.USAGE)
+        except FabkitError as exc:
+            _err(f"fabkit: {exc}")
+            sys.exit(exc.exit_code)
     try:
         from fabkit.checkfile import check_file
 
@@ -203,6 +224,9 @@ def list_recipes() -> None:
     """List the ready recipes in ./recipes with one line each."""
     import yaml
 
+    from fabkit.errors import FabkitError
+    from fabkit.yamlload import load_yaml
+
     paths = recipe_paths()
     if not paths:
         _err("fabkit: no recipes/*.yaml here (run from the fabkit folder, or pass a recipe path to fabkit build)")
@@ -215,13 +239,13 @@ def list_recipes() -> None:
                 break
         kind = ""
         try:
-            data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+            data = load_yaml(p.read_text(encoding="utf-8"), str(p)) or {}
             kind = (data.get("surface") or {}).get("kind", "")
             make = data.get("make", ["print"])
             make = [make] if isinstance(make, str) else make
             if make != ["print"]:
                 kind = f"{kind} ({', '.join(map(str, make))})"
-        except (yaml.YAMLError, AttributeError, TypeError):
+        except (yaml.YAMLError, FabkitError, AttributeError, TypeError):
             kind = "?"
         click.echo(f"{str(p):34s} {kind:22s} {first}")
 
@@ -231,8 +255,14 @@ def list_recipes() -> None:
 @click.option("--cache", "cache_dir", type=click.Path(file_okay=False), default=None, help="Cache folder [default: .fabkit-cache].")
 @click.option("--prints", "prints_dir", type=click.Path(file_okay=False), default=None, help="Output folder [default: prints].")
 def clean(name, cache_dir, prints_dir) -> None:
-    """Remove prints/NAME/ and its build record; with no NAME, remove the whole cache."""
+    """Remove the print fabkit published in prints/NAME/ and its build record; with no NAME, remove the whole cache.
+
+    Only a folder holding fabkit's build record is removed; files in it that
+    fabkit did not write are kept. Anything else is refused (exit 2).
+    """
+    from fabkit import printfolder
     from fabkit.errors import FabkitError
+    from fabkit.runner import PRINTS_DIR
     from fabkit.runner import clean as run_clean
 
     try:
@@ -242,6 +272,11 @@ def clean(name, cache_dir, prints_dir) -> None:
         sys.exit(exc.exit_code)
     for path in removed:
         click.echo(f"removed {path}")
+    if name is not None:
+        folder = Path(prints_dir or PRINTS_DIR) / name
+        kept = printfolder.kept_files(folder)
+        if kept:
+            click.echo(f"kept {folder}/: it holds files fabkit did not write ({', '.join(kept[:5])}{', ...' if len(kept) > 5 else ''})")
     if not removed:
         click.echo("nothing to remove")
 

@@ -1,10 +1,11 @@
-"""Write a build's outputs to prints/NAME/.
+"""Write a build's outputs to prints/NAME/, as a whole.
 
-Every file is written atomically (temporary file, then rename), report.json
-last, so a slicer or a later build never sees a truncated file, and the
-previous print stays in place until the new file replacing it is complete.
-A manifest (``.fabkit-build.json``) records the stage keys the files were made
-from; when they have not changed, nothing is rewritten.
+The files are made in memory and handed to :func:`fabkit.printfolder.replace`,
+which writes them into a sibling folder and swaps it in by renaming, under the
+print's lock, then writes the build record (the stage keys and each file's
+size and sha256). A later build with the same keys rewrites nothing while
+every file still matches its record; a file truncated, edited or deleted since
+makes it republish the whole folder.
 """
 
 from __future__ import annotations
@@ -15,35 +16,72 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fabkit import __version__
-from fabkit.artifact import atomic_write_bytes
+from fabkit import __version__, printfolder
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 
 if TYPE_CHECKING:
     from fabkit.recipe import Recipe
     from fabkit.runner import Runner
 
-MANIFEST = ".fabkit-build.json"
+#: The pictures the validate stage may render (``NAME.png``), fabkit's even when a variant has none.
+RENDER_NAMES = ("residual", "poincare", "print", "islands")
 
 
-def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path], dict, bool]:
+def outputs_for(name: str) -> list[str]:
+    """Every file name fabkit may write in prints/NAME/ (a print's and each target's); the renders aside."""
+    from fabkit.stages import TARGETS
+
+    out = [f"{name}.stl", f"{name}.3mf", "surface.ply", "report.html", "report.json"]
+    out += [f"{name}-{target}.{ext}" for target in TARGETS if target != "print" for ext in TARGET_EXTENSIONS]
+    return out
+
+
+#: The kinds of file the targets other than print write (``NAME-paper.pdf``, ``NAME-crochet.txt``, ...).
+TARGET_EXTENSIONS = ("pdf", "svg", "txt", "png")
+
+
+def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> tuple[list[Path], dict, bool]:
     """Write what the recipe's ``make`` targets produce and the report; returns (paths, report, whether anything was written).
 
     ``print``: the STL, 3MF, the embedded surface, the renders and report.html;
     ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.targets`),
     named ``NAME-paper.pdf`` and so on; always report.json, last.
+
+    Nothing is written when the folder already holds this build's files as
+    recorded (``verified``: what :func:`fabkit.printfolder.verify` said of it
+    already, if the caller asked). Otherwise the folder is replaced as a whole
+    under the print's lock; a note on ``runner.notes`` says why it was
+    republished when it held a damaged copy of this build.
     """
     folder = Path(folder)
-    remove_stale_temporaries(folder)
-    keys = {name: runner.plans[name].key for name in runner.order}
-    manifest_path = folder / MANIFEST
-    try:
-        manifest = json.loads(manifest_path.read_text())
-        if manifest.get("keys") == keys and all((folder / f).exists() for f in manifest.get("files", [])):
-            report = json.loads((folder / "report.json").read_text())
-            return [folder / f for f in manifest["files"]], report, False
-    except (OSError, ValueError):
-        pass
+    prints, name = folder.parent, folder.name
+    keys = {stage: runner.plans[stage].key for stage in runner.order}
+    why, report = verified if verified is not None else printfolder.verify(folder, keys, read="report.json")
+    if why is None and not printfolder.has_leftovers(prints, name):
+        return _up_to_date(folder, report)
+    with printfolder.locked(prints, name):
+        runner.notes.extend(printfolder.recover(prints, name))
+        why, report = printfolder.verify(folder, keys, read="report.json")
+        if why is None:  # another build published the same print while this one waited for the lock
+            return _up_to_date(folder, report)
+        record = printfolder.read_record(folder)
+        if record is not None and record["keys"] == keys:
+            runner.notes.append(f"{folder}/: {why}; republished")
+        files, report = _files(recipe, runner)
+        owned = set(outputs_for(recipe.name)) | {f"{n}.png" for n in RENDER_NAMES}
+        printfolder.replace(prints, name, files, keys, owned)
+    return [folder / f for f, _ in files], report, True
+
+
+def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
+    record = printfolder.read_record(folder)
+    files = list(record["files"]) if record is not None else []
+    return [folder / f for f in files], json.loads(report), False
+
+
+def _files(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict]:
+    """The folder's files, (name, bytes) in order, and the report."""
+    from fabkit.targets import target_outputs
 
     files: list[tuple[str, bytes]] = []
     images: dict[str, bytes] = {}
@@ -51,8 +89,6 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
         files, report, images = _print_outputs(recipe, runner)
     else:
         report = compose_plain_report(recipe, runner)
-    from fabkit.targets import target_outputs
-
     extra, sections = target_outputs(recipe, runner)
     files += extra
     report.update(sections)
@@ -62,11 +98,7 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path) -> tuple[list[Path
 
         files.append(("report.html", render_html(report, images).encode("utf-8")))
     files.append(("report.json", (json.dumps(report, indent=2, sort_keys=True, default=_plain) + "\n").encode()))
-    for fname, data in files:
-        atomic_write_bytes(folder / fname, data)
-    names = [f for f, _ in files]
-    atomic_write_bytes(manifest_path, json.dumps({"keys": keys, "files": names}, indent=1).encode())
-    return [folder / f for f in names], report, True
+    return files, report
 
 
 def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict, dict[str, bytes]]:
@@ -77,9 +109,9 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
     validate = runner.artifact("validate")
     report = compose_report(recipe, runner, surface, embedding, final, validate.info)
 
+    from fabkit.io.ply import surface_ply_bytes
     from fabkit.io.stl import stl_bytes
     from fabkit.io.threemf import threemf_bytes
-    from fabkit.io.ply import surface_ply_bytes
 
     images = {k[len("png_"):]: bytes(v.tobytes()) for k, v in sorted(validate.arrays.items()) if k.startswith("png_")}
     label_names = final.info.get("label_names") or surface.label_names
@@ -98,18 +130,6 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
     ]
     files += [(f"{name}.png", data) for name, data in images.items()]
     return files, report, images
-
-
-def remove_stale_temporaries(folder: Path) -> list[Path]:
-    """Delete the temporary files a killed build left behind (``.NAME.*.tmp``); they are never outputs."""
-    removed = []
-    for tmp in Path(folder).glob(".*.tmp"):
-        try:
-            tmp.unlink()
-            removed.append(tmp)
-        except FileNotFoundError:
-            pass
-    return removed
 
 
 def _plain(obj):
@@ -138,7 +158,8 @@ def compose_plain_report(recipe, runner) -> dict:
 
 def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding, final: Solid, validate_info: dict) -> dict:
     """report.json: one section per stage plus the print and the checks."""
-    stage_info = {name: dict(runner.artifact(name).info) for name in ("check", "thicken", "simplify", "support")}
+    # each section: the stage's figures and its own timings (kept out of the artifact's digest)
+    stage_info = {name: {**runner.artifact(name).info, **runner.artifact(name).timings} for name in ("check", "thicken", "simplify", "support")}
     edges = surface.spring_kind == EDGE
     surf_info = {k: v for k, v in surface.to_artifact().info.items() if not isinstance(v, list) or len(v) < 64}
     surf_info.update(
@@ -158,7 +179,7 @@ def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding,
         "fabkit_version": __version__,
         "recipe": {"name": recipe.name, "file": str(recipe.path) if recipe.path else None, "settings": recipe.dump()},
         "surface": surf_info,
-        "embed": dict(embedding.info),
+        "embed": {**embedding.info, **runner.artifact("embed").timings},
         "check": stage_info["check"],
         "thicken": thicken,
         "simplify": stage_info["simplify"],

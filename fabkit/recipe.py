@@ -1,7 +1,8 @@
 """Load and validate recipes.
 
 A recipe is a YAML file with one section per stage (see the README's recipe
-reference). :func:`load_recipe` reads it with a safe loader, applies
+reference). :func:`load_recipe` reads it with a safe loader that takes
+``1e-2`` for a number and refuses alias bombs (:mod:`fabkit.yamlload`), applies
 ``--set key.path=value`` overrides, validates it against the stages' pydantic
 sections and checks the face budget, all before anything is built. Every
 problem becomes one :class:`~fabkit.errors.RecipeError` line naming the file,
@@ -10,6 +11,7 @@ the key path, the value and what was expected.
 
 from __future__ import annotations
 
+import math
 import re
 from functools import lru_cache
 from pathlib import Path
@@ -21,8 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
 from fabkit.stages import STAGE_NAMES, TARGETS
+from fabkit.yamlload import load_yaml
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+#: Longest recipe name: it becomes prints/NAME/, NAME.3mf and .NAME.fabkit-new/, within every file system's 255.
+MAX_NAME = 100
 TOP_LEVEL_KEYS = ("name", "make", "face_budget", *STAGE_NAMES)
 
 
@@ -68,7 +73,7 @@ def recipe_model() -> type[BaseModel]:
             )
     return create_model(
         "Recipe",
-        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True),
+        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True, allow_inf_nan=False),
         **fields,
     )
 
@@ -110,7 +115,7 @@ def parse_override(text: str, source: str = "--set") -> tuple[list[str], Any]:
     if not sep or not key or any(not part for part in key.split(".")):
         raise RecipeError(source, text, "expected KEY.PATH=VALUE, e.g. thicken.thickness_mm=2.0")
     try:
-        parsed = yaml.safe_load(value) if value.strip() else None
+        parsed = load_yaml(value, f"{source} {text}") if value.strip() else None
     except yaml.YAMLError:
         parsed = value
     return key.split("."), parsed
@@ -128,14 +133,34 @@ def apply_override(data: dict, path: list[str], value: Any, source: str) -> None
     node[path[-1]] = value
 
 
+#: Names pydantic gives the members of a union in an error's location (``support.orient.list[float].0``).
+_UNION_TAGS = ("int", "float", "str", "bool", "none")
+
+
 def _loc_to_key(loc: tuple, data: dict) -> str:
-    """Dotted key path from a pydantic error location, without the union tag."""
+    """Dotted key path from a pydantic error location, without the union tags."""
     parts = [str(p) for p in loc]
     if len(parts) >= 2 and parts[0] == "surface":
         kind = data.get("surface", {}).get("kind") if isinstance(data.get("surface"), dict) else None
         if parts[1] == str(kind):
             parts.pop(1)
+    parts = [p for p in parts if "[" not in p and p not in _UNION_TAGS]
     return ".".join(parts)
+
+
+def _most_telling(errors: list[dict]) -> dict:
+    """The error to show: for a value a union refused, the member the value's type was meant for.
+
+    ``orient: [.nan, 0, 0]`` fails both as one of 'auto', 'flat', 'none' and
+    as a list of finite floats; the second says what is wrong.
+    """
+
+    def rank(err: dict) -> int:
+        if err["type"] == "literal_error" and not isinstance(err.get("input"), str):
+            return 2
+        return 1 if err["type"].endswith("_type") else 0
+
+    return min(errors, key=rank)
 
 
 def _short(value: Any, limit: int = 60) -> str:
@@ -178,7 +203,8 @@ def _allowed_keys(model: type[BaseModel], loc: tuple, data: dict) -> list[str]:
         else:
             return []
     fields = getattr(node, "model_fields", None)
-    return sorted(fields) if fields else []
+    # the recipe's own names: `validate`, not the attribute validate_ that stands for it
+    return sorted(f.alias or name for name, f in fields.items()) if fields else []
 
 
 def _resolve_section(annotation: Any, data: Any) -> Any:
@@ -228,7 +254,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         except (OSError, UnicodeDecodeError) as exc:
             raise RecipeError(source, None, f"cannot be read ({exc})") from None
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml(text, source)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -257,6 +283,10 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         raise RecipeError(
             source, "name", f"{_short(name)}: expected a folder name of letters, digits, '.', '_' or '-' (no '/', no '..')"
         )
+    if len(name) > MAX_NAME:
+        raise RecipeError(
+            source, "name", f"{_short(name)} ({len(name)} characters): expected at most {MAX_NAME}, as it names the print's folder and files"
+        )
     if "surface" not in data:
         raise RecipeError(source, "surface", "is required (with at least `kind`, e.g. surface: {kind: disk})")
     surface = data["surface"]
@@ -270,7 +300,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     try:
         validated = model.model_validate(data)
     except ValidationError as exc:
-        raise _error_line(source, exc.errors()[0], data, model) from None
+        raise _error_line(source, _most_telling(exc.errors()), data, model) from None
     recipe = Recipe(validated, Path(path) if path is not None else None)
     _check_across_sections(recipe, source)
     from fabkit.stages import stages_for
@@ -302,19 +332,38 @@ def surface_kinds() -> list[str]:
 
 
 def _check_budget(recipe: Recipe, source: str) -> None:
+    """Refuse a mesh estimated past ``face_budget`` before anything is meshed (extreme sizes included, without numpy's warnings)."""
+    import numpy as np
+
     from fabkit.surfaces import estimate_faces
 
-    try:
-        estimate = int(estimate_faces(recipe.surface, base_dir=recipe.base_dir))
-    except (ValueError, ArithmeticError) as exc:
-        raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
+    with np.errstate(all="ignore"):
+        try:
+            estimate = estimate_faces(recipe.surface, base_dir=recipe.base_dir)
+        except (OverflowError, ZeroDivisionError):
+            estimate = math.inf
+        except (ValueError, ArithmeticError) as exc:
+            raise RecipeError(source, "surface", f"cannot estimate the mesh size ({exc})") from None
+    if estimate != estimate:  # NaN
+        raise RecipeError(source, "surface", "cannot estimate the mesh size: the region's size or the edge length is out of range")
     if estimate > recipe.face_budget:
         raise RecipeError(
             source,
             "surface.edge_length",
-            f"the mesh would have about {estimate:,} faces, over the budget of {recipe.face_budget:,}; "
+            f"the mesh would have {count_text(estimate)} faces, over the budget of {recipe.face_budget:,}; "
             "raise surface.edge_length, shrink the region, or raise face_budget",
         )
+
+
+def count_text(n: int | float) -> str:
+    """An estimated count for a message: ``about 1,234,567``, ``about 1.2e+300`` past a billion (an int of any
+    size), ``more than 1e+308`` for inf."""
+    if n == math.inf:
+        return "more than 1e+308"
+    if n < 10**9:
+        return f"about {int(n):,}"
+    digits = str(int(n))
+    return f"about {digits[0]}.{digits[1]}e+{len(digits) - 1}"
 
 
 def _deep_copy(obj: Any) -> Any:

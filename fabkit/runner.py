@@ -4,7 +4,7 @@ Call flow: ``build`` loads the recipe, then ``plan`` computes, per stage in
 order, the cache key (stage name, version, effective parameters, upstream
 artifacts' digests) and the reason it would run; ``execute`` walks the plan,
 loading cached artifacts (rebuilding any that fail their digest) and running
-the stages whose entry is missing; ``publish`` writes prints/NAME/ atomically
+the stages whose entry is missing; ``publish`` replaces prints/NAME/ as a whole
 from the artifacts. Only the stages that the recipe's ``make`` targets need
 are planned (``make: [crochet]`` runs the crochet stage alone, ``paper``
 surface and paper). The cache is content-addressed: ``CACHE/<stage>/<key>.art``
@@ -19,13 +19,15 @@ import hashlib
 import json
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from fabkit import __version__
-from fabkit.artifact import Artifact, atomic_write_bytes, canonical_json, load, save
-from fabkit.errors import CacheCorrupt, FabkitError, RecipeError, StageFailed
+from fabkit.artifact import Artifact, canonical_json
+from fabkit.cache import Cache
+from fabkit.folders import require_writable
+from fabkit.errors import CacheCorrupt, FabkitError, OutputError, RecipeError, StageFailed
 from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
 from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES, stages_for
@@ -48,6 +50,7 @@ class StagePlan:
     digest: str | None = None  # of the cached artifact, when there is one
     seconds: float | None = None  # how long it ran (this build or when cached)
     status: str = "pending"  # cached | ran | rebuilt | failed | skipped
+    corrupt: bool = False  # its cache entry was found damaged: it is rebuilt
 
 
 @dataclass
@@ -62,6 +65,7 @@ class BuildResult:
     exit_code: int = 0
     published: bool = False
     notes: list[str] = field(default_factory=list)
+    folder: Path | None = None  # prints/NAME/, where the outputs go
 
     @property
     def ran(self) -> list[str]:
@@ -71,68 +75,6 @@ class BuildResult:
 def _stage_key(name: str, version: int, params: dict, inputs: dict[str, str]) -> str:
     text = canonical_json({"stage": name, "version": version, "params": params, "inputs": inputs})
     return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-class Cache:
-    """The content-addressed artifact store."""
-
-    def __init__(self, root: Path):
-        self.root = Path(root)
-
-    def paths(self, stage: str, key: str) -> tuple[Path, Path]:
-        d = self.root / stage
-        return d / f"{key}.art", d / f"{key}.json"
-
-    def meta(self, stage: str, key: str) -> dict | None:
-        """The entry's metadata if the entry is present and the right size, else None."""
-        art, meta = self.paths(stage, key)
-        try:
-            info = json.loads(meta.read_text())
-            if art.stat().st_size != info["size"]:
-                return None
-            return info
-        except (OSError, ValueError, KeyError, TypeError):
-            return None
-
-    def exists_but_damaged(self, stage: str, key: str) -> bool:
-        art, meta = self.paths(stage, key)
-        return (art.exists() or meta.exists()) and self.meta(stage, key) is None
-
-    def load(self, stage: str, key: str) -> Artifact:
-        art, _ = self.paths(stage, key)
-        meta = self.meta(stage, key)
-        if meta is None:
-            raise CacheCorrupt(f"{art}: missing or wrong size")
-        artifact = load(art)
-        return artifact
-
-    def store(self, stage: str, key: str, artifact: Artifact, seconds: float) -> str:
-        art, meta = self.paths(stage, key)
-        digest = save(artifact, art)
-        atomic_write_bytes(
-            meta,
-            json.dumps({"digest": digest, "size": art.stat().st_size, "seconds": round(seconds, 3), "fabkit": __version__}).encode(),
-        )
-        return digest
-
-    def record_path(self, name: str) -> Path:
-        return self.root / "recipes" / f"{name}.json"
-
-    def last_record(self, name: str) -> dict:
-        try:
-            return json.loads(self.record_path(name).read_text())
-        except (OSError, ValueError):
-            return {}
-
-    def write_record(self, name: str, plans: list[StagePlan]) -> None:
-        record = {
-            p.name: {"key": p.key, "version": p.version, "params": p.params, "inputs": p.inputs}
-            for p in plans
-            if p.key is not None and p.status in ("cached", "ran", "rebuilt")
-        }
-        old = self.last_record(name)
-        old.update(record)
-        atomic_write_bytes(self.record_path(name), json.dumps(old, sort_keys=True, indent=1).encode())
 
 
 def _changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
@@ -182,15 +124,16 @@ def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None
             continue
         key = _stage_key(spec.name, version, params, inputs)
         meta = cache.meta(spec.name, key)
+        corrupt = False
         if force:
             run, reason = True, "forced (--force)"
         elif meta is not None:
             run, reason = False, "up to date"
         elif cache.exists_but_damaged(spec.name, key):
-            run, reason = True, "cache entry corrupt (truncated or altered): rebuilding"
+            run, reason, corrupt = True, "cache entry corrupt (truncated or altered): rebuilding", True
         else:
             run, reason = True, _why(spec.name, params, version, inputs, last)
-        p = StagePlan(spec.name, key, params, version, inputs, run, reason)
+        p = StagePlan(spec.name, key, params, version, inputs, run, reason, corrupt=corrupt)
         if meta is not None and not force:
             p.digest = meta["digest"]
             p.seconds = meta.get("seconds")
@@ -224,7 +167,7 @@ class Runner:
                 return art
             except CacheCorrupt as exc:
                 self.notes.append(f"{name}: cache entry corrupt ({exc}); rebuilt")
-                p.run, p.reason = True, "cache entry corrupt: rebuilt"
+                p.run, p.reason, p.corrupt = True, "cache entry corrupt: rebuilt", True
         self._run(p)
         return self.artifacts[name]
 
@@ -255,16 +198,23 @@ class Runner:
                 raise
         p.seconds = time.perf_counter() - t0
         p.digest = self.cache.store(p.name, p.key, art, p.seconds)
-        p.status = "rebuilt" if "corrupt" in p.reason else "ran"
+        p.status = "rebuilt" if p.corrupt else "ran"
         self.artifacts[p.name] = art
         self.on_stage(p)
 
-    def execute(self) -> None:
+    def execute(self, load_cached: bool = True) -> None:
+        """Resolve every stage in order, reporting each once through ``on_stage``.
+
+        With ``load_cached`` (whenever a stage runs or the outputs must be
+        written), a cached stage's artifact is loaded, and so checked against
+        its digest, before the stage is reported: an entry found damaged is
+        rebuilt and reported once, as rebuilt, not first as cached.
+        """
         for name in self.order:
             p = self.plans[name]
-            if p.run:
+            if p.run or load_cached:
                 self.artifact(name)
-            else:
+            if p.status == "pending":  # came from the cache (a run reports itself)
                 p.status = "cached"
                 self.on_stage(p)
 
@@ -331,11 +281,26 @@ def build(
         result.ok, result.error, result.exit_code = False, str(exc), exc.exit_code
         return result
     result.stages = plans
+    result.folder = prints / recipe.name
     if explain:
+        return result
+    try:
+        if any(p.run for p in plans):  # a build with nothing to run writes nothing to the cache
+            require_writable(cache.root)
+            if until is None:
+                require_writable(prints)
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}; nothing was built"
         return result
     runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
     try:
-        runner.execute()
+        published = _published(plans, until, result.folder)
+        # cached artifacts are read when a stage runs or the outputs must be written
+        runner.execute(load_cached=any(p.run for p in plans) or (published is not None and published[0] is not None))
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
+        _finish(cache, recipe, plans, runner, result)
+        return result
     except StageFailed as exc:
         failed = next((p.name for p in plans if p.status == "failed"), "?")
         result.ok, result.exit_code = False, 1
@@ -350,55 +315,120 @@ def build(
         return result
     _finish(cache, recipe, plans, runner, result)
     if until is not None:
-        result.notes.append(f"stopped after {until} (--until): prints/{recipe.name}/ left as it was")
+        result.notes.append(f"stopped after {until} (--until): {result.folder}/ left as it was")
         return result
     from fabkit.publish import publish
 
-    result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name)
+    seen = len(runner.notes)
+    try:
+        result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name, verified=published)
+    except OutputError as exc:
+        result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
+        return result
+    finally:
+        result.notes.extend(runner.notes[seen:])
     result.ok = bool(result.report.get("ok", False))
     result.exit_code = 0 if result.ok else 1
     if not result.ok:
         failing = [c["name"] for c in result.report.get("checks", []) if c.get("status") == "fail"]
-        result.error = f"{recipe.path}: the print fails these checks: {', '.join(failing)} (see prints/{recipe.name}/report.html)"
+        result.error = f"{recipe.path}: the print fails these checks: {', '.join(failing)} (see {result.folder}/report.html)"
     return result
 
 
+def _published(plans: list[StagePlan], until: str | None, folder: Path) -> tuple[str | None, bytes | None] | None:
+    """When no stage runs, whether prints/NAME/ already holds this build: :func:`fabkit.printfolder.verify`'s
+    (why not, report.json's bytes); None when a stage runs or nothing is to be published."""
+    if any(p.run for p in plans) or until is not None:
+        return None
+    from fabkit.printfolder import verify
+
+    return verify(folder, {p.name: p.key for p in plans}, read="report.json")
+
+
 def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
-    cache.write_record(recipe.name, plans)
+    try:
+        cache.write_record(recipe.name, plans)
+    except OutputError as exc:  # the record only explains reruns; the build's own error, if any, says more
+        runner.notes.append(f"the build record was not updated: {exc}")
     result.notes.extend(runner.notes)
 
 
 def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
-    """Build several recipes, ``jobs`` at a time in separate processes; results in input order."""
+    """Build several recipes, ``jobs`` at a time in separate processes; results in input order.
+
+    A recipe whose build breaks inside fabkit (a bug, a worker process that
+    died) gets a result of its own with exit code 3; the others' results are
+    kept.
+    """
     if jobs <= 1 or len(recipes) <= 1:
-        return [build(r, **kwargs) for r in recipes]
+        return [build_guarded(r, **kwargs) for r in recipes]
     from concurrent.futures import ProcessPoolExecutor
 
     kwargs = {k: v for k, v in kwargs.items() if k not in ("progress_factory", "on_stage")}
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(build, r, **kwargs) for r in recipes]
-        return [f.result() for f in futures]
+    with ProcessPoolExecutor(max_workers=jobs, initializer=_take_warning_filters, initargs=(list(warnings.filters),)) as pool:
+        futures = [pool.submit(build_guarded, r, **kwargs) for r in recipes]
+        results = []
+        for r, f in zip(recipes, futures):
+            try:
+                results.append(f.result())
+            except Exception as exc:  # the worker itself died (killed, out of memory)
+                results.append(internal_error_result(r, exc))
+        return results
+
+
+def _take_warning_filters(filters: list) -> None:
+    """In a worker of :func:`build_many`: the parent's warning filters (the CLI hides numpy's RuntimeWarnings)."""
+    warnings.filters[:] = filters
+
+
+def build_guarded(recipe_path, **kwargs) -> BuildResult:
+    """:func:`build`, with an internal error turned into a result of exit code 3 instead of an exception."""
+    try:
+        return build(recipe_path, **kwargs)
+    except Exception as exc:  # a bug in fabkit: this recipe's result says so, the others go on
+        return internal_error_result(recipe_path, exc)
+
+
+def internal_error_result(recipe_path, exc: BaseException) -> BuildResult:
+    name = Path(str(recipe_path)).stem
+    result = BuildResult(recipe=str(recipe_path), name=name, ok=False, exit_code=3)
+    result.error = f"{recipe_path}: internal error: {type(exc).__name__}: {exc} (this is a bug in fabkit; rerun with FABKIT_DEBUG=1 and -j 1 for the traceback)"
+    if os.environ.get("FABKIT_DEBUG"):
+        import traceback
+
+        result.error += "\n" + "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    return result
 
 
 def clean(name: str | None = None, *, cache_dir: str | Path | None = None, prints_dir: str | Path | None = None) -> list[Path]:
-    """Remove a recipe's prints folder and record (or, with no name, the whole cache). Returns what was removed."""
-    import shutil
+    """Remove what fabkit published in prints/NAME/ and the recipe's build record (or, with no name, the whole cache).
+
+    Only a folder holding its build record is a print fabkit published; files
+    in it that fabkit did not write are kept, and so is the folder then.
+    Returns what was removed.
+
+    Raises
+    ------
+    RecipeError
+        ``name`` is not a print's name (empty, ``.``, a path), or prints/NAME
+        is not a folder fabkit published (a file, a link, no build record), or
+        the cache folder holds what fabkit did not write.
+    """
+    from fabkit import printfolder
+    from fabkit.recipe import NAME_RE
 
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
     prints = Path(prints_dir) if prints_dir else PRINTS_DIR
-    removed: list[Path] = []
     if name is None:
-        if cache.root.exists():
-            shutil.rmtree(cache.root)
-            removed.append(cache.root)
-        return removed
-    if "/" in name or ".." in name:
-        raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected a recipe name, not a path")
-    for target in (prints / name, cache.record_path(name)):
-        if target.is_dir():
-            shutil.rmtree(target)
-            removed.append(target)
-        elif target.exists():
-            os.unlink(target)
-            removed.append(target)
+        return cache.remove()
+    if not NAME_RE.match(name) or ".." in name:
+        raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected the name of a print in {prints}/ (letters, digits, '.', '_', '-'), not a path")
+    removed = printfolder.remove(prints, name)
+    record = cache.record_path(name)
+    if record.is_file() and not record.is_symlink():
+        try:
+            record.unlink()
+        except OSError as exc:
+            raise OutputError(record, exc) from None
+        removed.append(record)
     return removed

@@ -90,6 +90,10 @@ def test_override_syntax():
         "surface: {kind: disk}\nthicken: {thickness_mm: thick}\n",
         "surface: {kind: teapot}\n",
         "surface: {kind: disk\n",
+        # numbers only in name: refused when the recipe loads, not in the stage that reads them
+        "surface: {kind: disk, radius: 1.0}\nsupport: {orient: [.nan, 0, 0]}\n",
+        "surface: {kind: disk, radius: 1.0}\nvalidate: {printer: {bed_mm: [0, 0, 0]}}\n",
+        "surface: {kind: disk, radius: 1.0}\nthicken: {thickness_mm: .nan}\n",
     ],
 )
 def test_cli_exits_2_with_one_line_and_writes_nothing(tmp_path, text):
@@ -113,3 +117,99 @@ def test_cli_missing_recipe_file(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "fabkit", "build", "nope.yaml"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert proc.returncode == 2
     assert proc.stderr.strip() == "fabkit: nope.yaml: no such recipe file"
+
+
+def alias_bomb(levels: int) -> str:
+    """A recipe of a few lines whose embed.seed expands to 10**levels values through nested aliases."""
+    rungs = ["&l0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]"]
+    rungs += [f"&l{i} [" + ", ".join([f"*l{i - 1}"] * 10) + "]" for i in range(1, levels)]
+    return "surface: {kind: disk, radius: 1.0}\nembed:\n  seed: [" + ", ".join(rungs) + "]\n"
+
+
+@pytest.mark.parametrize("levels", [9, 10])
+def test_an_alias_bomb_is_refused_before_it_is_expanded(tmp_path, levels):
+    """9 levels took 128 s and 3.1 GB before a one-line error; 10 exhausted memory. The timeout only guards the test run."""
+    path = write(tmp_path, alias_bomb(levels))
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(path), "-n"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace", timeout=60
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and "aliases" in lines[0], proc.stderr
+
+
+def test_a_few_aliases_are_fine_and_a_recursive_one_is_refused(tmp_path):
+    ok = load_recipe(write(tmp_path, "surface: {kind: disk, radius: &r 1.0}\nembed: {pins: [0, 1]}\nthicken: {size_mm: 40}\n"))
+    assert ok.surface.radius == 1.0
+    shared = load_recipe(write(tmp_path, "surface: &s {kind: disk, radius: 1.0}\nname: x\nembed: {pins: &p [0, 1]}\n"))
+    assert shared.embed.pins == [0, 1]
+    with pytest.raises(RecipeError, match="recursive alias"):
+        load_recipe(write(tmp_path, "surface: {kind: disk}\nembed: {pins: &p [0, *p]}\n"))
+    with pytest.raises(RecipeError, match="expands to more than"):
+        parse_override("embed.pins=[&a [1,1,1,1,1,1,1,1,1,1], &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a], &c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b], "
+                       "&d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c], &e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d], [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]]")
+
+
+@pytest.mark.parametrize(
+    "text, overrides",
+    [
+        ("surface: {kind: disk, radius: 1.0, edge_length: 2e-1}\n", []),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=2e-1"]),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=+2.0E-1"]),
+        ("surface: {kind: disk, radius: 1.0}\n", ["surface.edge_length=.2e0"]),
+    ],
+)
+def test_scientific_notation_is_a_number_in_files_and_in_set(tmp_path, text, overrides):
+    r = load_recipe(write(tmp_path, text), overrides)
+    assert r.surface.edge_length == 0.2
+    assert isinstance(r.surface.edge_length, float)
+
+
+def test_scientific_notation_of_a_count_is_still_refused_where_an_integer_is_expected(tmp_path):
+    with pytest.raises(RecipeError, match="face_budget"):
+        load_recipe(write(tmp_path, "face_budget: 2e6\nsurface: {kind: disk, radius: 1.0}\n"))
+
+
+@pytest.mark.parametrize(
+    "override, key, expect",
+    [
+        ("support.orient=[.nan, 0, 0]", "support.orient.0", "finite"),
+        ("support.orient=[0, .inf, 0]", "support.orient.1", "finite"),
+        ("validate.printer.bed_mm=[0, 0, 0]", "validate.printer.bed_mm.0", "greater than 0"),
+        ("validate.printer.bed_mm=[200, -1, 200]", "validate.printer.bed_mm.1", "greater than 0"),
+        ("validate.printer.bed_mm=[200, 200, .inf]", "validate.printer.bed_mm.2", "finite"),
+        ("thicken.thickness_mm=.nan", "thicken.thickness_mm", "expected a finite number"),
+        ("embed.time_limit_s=.inf", "embed.time_limit_s", "finite"),
+        ("embed.gravity=.nan", "embed.gravity", "finite"),
+        ("embed.floor=.inf", "embed.floor", "finite"),
+        ("surface.radius=.nan", "surface.radius", "finite"),
+        ("validate.printer.nozzle_mm=.nan", "validate.printer.nozzle_mm", "finite"),
+    ],
+)
+def test_every_float_is_finite_and_in_range_when_the_recipe_loads(tmp_path, override, key, expect):
+    with pytest.raises(RecipeError) as info:
+        load_recipe(write(tmp_path, GOOD), [override])
+    line = str(info.value)
+    assert f": {key}: " in line, line
+    message = line.split(f": {key}: ", 1)[1]
+    assert expect in message and "less than or equal" not in message, line
+
+
+def test_unknown_top_level_key_lists_the_recipe_names(tmp_path):
+    with pytest.raises(RecipeError, match="unknown key") as info:
+        load_recipe(write(tmp_path, GOOD + "validat: {}\n"))
+    allowed = str(info.value).split("expected one of: ", 1)[1].split(", ")
+    assert "validate" in allowed and "validate_" not in allowed
+
+
+@pytest.mark.parametrize("override", ["surface.radius=800", "surface.radius=1.0e300"])
+def test_a_region_too_large_to_count_is_one_line_without_numpy_warnings(tmp_path, override):
+    path = write(tmp_path, GOOD)
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(path), "-n", "--set", override],
+        cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace", timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Warning" not in proc.stderr, proc.stderr
+    assert "more than 1e+308 faces, over the budget" in lines[0]

@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -132,11 +133,30 @@ def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
     assert forced.returncode == 0, forced.stderr
 
 
-def test_same_recipe_twice_from_clean_cache_gives_identical_stl(tmp_path, tiny_recipe):
+def test_same_recipe_twice_from_clean_cache_gives_identical_stl_and_cache_keys(tmp_path, tiny_recipe):
     a = run(tiny_recipe, tmp_path / "a")
     b = run(tiny_recipe, tmp_path / "b")
     assert a.outputs and b.outputs
     assert sha(tmp_path / "a" / "prints" / "tiny" / "tiny.stl") == sha(tmp_path / "b" / "prints" / "tiny" / "tiny.stl")
+    # run times are not part of any artifact's digest, so every stage has the same key in both caches
+    assert [(p.name, p.key, p.digest) for p in a.stages] == [(p.name, p.key, p.digest) for p in b.stages]
+
+
+def test_a_rebuilt_embedding_equal_to_the_last_stops_the_rebuild_there(built, tmp_path):
+    """Early cutoff: the embed entry is removed and rebuilt to the same bytes, so nothing after it reruns."""
+    tmp, recipe, first = built
+    cache = tmp_path / "cache"
+    shutil.copytree(tmp / "cache", cache)
+    key = next(p.key for p in first.stages if p.name == "embed")
+    for suffix in (".art", ".json"):
+        (cache / "embed" / f"{key}{suffix}").unlink()
+    res = build(recipe, cache_dir=cache, prints_dir=tmp_path / "prints")
+    status = {p.name: p.status for p in res.stages}
+    assert status["embed"] == "ran"
+    assert [s for s in ALL if status[s] != "cached"] == ["embed"], status
+    assert {p.name: p.reason for p in res.stages}["thicken"] == "up to date (upstream unchanged)"
+    report = json.loads((tmp_path / "prints" / "tiny" / "report.json").read_text())
+    assert report["embed"]["seconds"] > 0 and report["thicken"]["seconds"] >= 0  # the timings still reach the report
 
 
 def test_parallel_builds(tmp_path, tiny_recipe):
@@ -148,3 +168,48 @@ def test_parallel_builds(tmp_path, tiny_recipe):
     assert [r.name for r in results] == ["tiny", "other"]
     assert (tmp_path / "prints" / "other" / "other.stl").exists()
     assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
+
+
+def test_an_internal_error_in_one_recipe_keeps_the_others_result(built):
+    """With -j 2, an exception in one build used to propagate out of build_many and lose every result."""
+    from fabkit.runner import build_many
+
+    tmp, recipe, first = built
+    results = build_many([str(recipe), None], 2, cache_dir=tmp / "cache", prints_dir=tmp / "prints")
+    assert [r.exit_code for r in results] == [first.exit_code, 3]
+    assert results[0].ran == [] and results[0].report is not None
+    assert "internal error: TypeError" in results[1].error and "bug in fabkit" in results[1].error
+
+
+def test_a_damaged_cache_entry_found_when_loading_is_reported_once(built, tmp_path):
+    """An entry of the right size but altered bytes is only found when loaded: its stage is reported once, as rebuilt."""
+    tmp, recipe, first = built
+    cache, prints = tmp_path / "cache", tmp_path / "prints"
+    shutil.copytree(tmp / "cache", cache)
+    shutil.copytree(tmp / "prints", prints)
+    stl = sha(prints / "tiny" / "tiny.stl")
+    run_b = build(recipe, overrides=["thicken.thickness_mm=2"], cache_dir=cache, prints_dir=prints)
+    assert run_b.published  # the folder now holds the other variant, so building A again must load A's entries
+    key = next(p.key for p in first.stages if p.name == "support")
+    art = cache / "support" / f"{key}.art"
+    data = bytearray(art.read_bytes())
+    data[-1] ^= 0xFF
+    art.write_bytes(bytes(data))
+    seen = []
+    res = build(recipe, cache_dir=cache, prints_dir=prints, on_stage=lambda p: seen.append((p.name, p.status)))
+    assert res.exit_code == first.exit_code and res.published
+    assert [name for name, _ in seen] == ALL, seen
+    assert dict(seen)["support"] == "rebuilt"
+    assert sha(prints / "tiny" / "tiny.stl") == stl
+
+
+def test_explain_names_the_prints_folder_it_was_given(built, tmp_path):
+    from click.testing import CliRunner
+
+    from fabkit.cli import cli
+
+    tmp, recipe, _ = built
+    res = CliRunner().invoke(cli, ["build", str(recipe), "-n", "--cache", str(tmp / "cache"), "--prints", str(tmp_path / "elsewhere")])
+    assert res.exit_code == 0, res.output
+    assert f"({tmp_path / 'elsewhere' / 'tiny'}/)" in res.output
+    assert "(prints/tiny/)" not in res.output

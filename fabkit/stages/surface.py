@@ -50,6 +50,13 @@ def section_from_params(params: dict):
     return _ADAPTER.validate_json(json.dumps(keys))
 
 
+def check_recipe(recipe, source: str) -> None:
+    """The kind's own recipe-time check, where it has one (``mesh``: the file is there)."""
+    hook = getattr(kind_module(recipe.surface.kind), "check_recipe", None)
+    if hook is not None:
+        hook(recipe.surface, recipe.base_dir, source)
+
+
 def run(params: dict, inputs: dict, progress):
     """Validate ``params`` back into the kind's Section and mesh it."""
     section = section_from_params(params)
