@@ -147,6 +147,47 @@ def _area_samples(
     return points, (area / k)[face]
 
 
+#: Support points hold every overhang sample within this fraction of the spacing,
+#: horizontally and from below (validate counts a whole spacing as held).
+COVER = 0.9
+
+
+def _held(samples: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
+    """(s,) bool: samples with one of ``points`` within ``reach`` horizontally, at most ``reach`` below and a hair above."""
+    from scipy.spatial import cKDTree
+
+    out = np.zeros(len(samples), bool)
+    if not len(points) or not len(samples):
+        return out
+    near = cKDTree(points[:, :2]).query_ball_point(samples[:, :2], reach)
+    for i, js in enumerate(near):
+        if js:
+            dz = samples[i, 2] - points[js, 2]
+            out[i] = bool(np.any((dz >= -0.05) & (dz <= reach)))
+    return out
+
+
+def _cover(samples: np.ndarray, points: np.ndarray, reach: float) -> list[np.ndarray]:
+    """Samples to add to ``points`` so that every sample is held (:func:`_held`), lowest first."""
+    from scipy.spatial import cKDTree
+
+    if not len(samples):
+        return []
+    free = ~_held(samples, points, reach)
+    added: list[np.ndarray] = []
+    tree = cKDTree(samples[:, :2])
+    order = np.argsort(samples[:, 2], kind="stable")
+    for i in order:
+        if not free[i]:
+            continue
+        q = samples[i]
+        added.append(q)
+        js = np.asarray(tree.query_ball_point(q[:2], reach), dtype=np.int64)
+        dz = samples[js, 2] - q[2]
+        free[js[(dz >= -0.05) & (dz <= reach)]] = False
+    return added
+
+
 def support_points(
     vertices: np.ndarray,
     faces: np.ndarray,
@@ -200,7 +241,12 @@ def support_points(
         order = np.lexsort((d2, group))  # by group, nearest first
         first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
         keep = g_area[group[first]] >= 0.05 * s * s
-        for q in samples[first[keep]]:
+        chosen = list(samples[first[keep]])
+        # Every overhang sample within reach of a point below it (what validate counts as held): the
+        # cube's pick leaves a cube's far corner more than a spacing away; the lowest such sample gets
+        # a point of its own, until none is left.
+        chosen += _cover(samples, np.array(chosen).reshape(-1, 3), COVER * s)
+        for q in chosen:
             pts.append(q)
             kinds.append(0)
             weight.append(q[2])
