@@ -114,8 +114,8 @@ def _troughs(vertices: np.ndarray, faces: np.ndarray, minima: np.ndarray, level:
 
 
 def _area_samples(
-    vertices: np.ndarray, faces: np.ndarray, area: np.ndarray, spacing_mm: float, max_samples: int = 400_000
-) -> tuple[np.ndarray, np.ndarray]:
+    vertices: np.ndarray, faces: np.ndarray, area: np.ndarray, spacing_mm: float, max_samples: int = 400_000, return_faces: bool = False
+):
     """Points spread over triangles, about 16 per ``spacing_mm`` square, at least one per face.
 
     Large triangles (flat regions after simplification) get many points, so a
@@ -126,9 +126,10 @@ def _area_samples(
     -------
     points : (s, 3) float64, mm
     weight : (s,) float64, mm², the area each point stands for (sums to the total area)
+    face : (s,) int64, only with ``return_faces``: the face each point lies on
     """
     if len(faces) == 0:
-        return np.zeros((0, 3)), np.zeros(0)
+        return (np.zeros((0, 3)), np.zeros(0)) + ((np.zeros(0, np.int64),) if return_faces else ())
     density = 16.0 / spacing_mm**2
     total = float(area.sum())
     if total * density > max_samples:
@@ -144,6 +145,8 @@ def _area_samples(
     u[single], v[single] = 1 / 3, 1 / 3  # one point: the centroid
     t = vertices[faces[face]]
     points = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    if return_faces:
+        return points, (area / k)[face], face
     return points, (area / k)[face]
 
 
@@ -255,8 +258,8 @@ def support_points(
     if exclude is not None and len(minima):
         minima = minima[~np.asarray(exclude(V[minima]), dtype=bool)]
     # Every trough's lowest point starts an island of its own and gets a
-    # strut, unless an overhang sample already holds that level within half
-    # a spacing (the edge of a flat ceiling). Level minima joined by mesh
+    # strut, unless an overhang sample at that level is within a tip's width
+    # of it (its first layer then rests on that tip). Level minima joined by mesh
     # edges are one trough (a flat ceiling, a level pair of vertices) and get
     # one strut; level minima apart are two dips (along a ridge), each its own,
     # unless one lies under the other's strut tip.
@@ -275,7 +278,7 @@ def support_points(
         if near and np.min(np.linalg.norm(np.array(near) - q, axis=1)) < options.tip_mm:
             continue  # under the tip of a strut already there
         if len(taken):
-            close = np.linalg.norm(taken - q, axis=1) < 0.5 * s
+            close = np.linalg.norm(taken - q, axis=1) < options.tip_mm  # under its tip: the first layer rests on it
             if np.any(close & (np.abs(taken[:, 2] - q[2]) <= level)):
                 continue
         seen.add(int(trough[i]))

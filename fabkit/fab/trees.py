@@ -115,9 +115,10 @@ class _Obstacle:
         from fabkit.fab.struts import _area_samples
         from fabkit.fab.orient import face_areas_normals
 
-        area, _ = face_areas_normals(vertices, faces)
-        pts, _ = _area_samples(vertices, faces, area, spacing_mm=4.0 * sample_mm)
-        self.points = np.concatenate([pts, vertices])
+        area, normals = face_areas_normals(vertices, faces)
+        pts, _, face = _area_samples(vertices, faces, area, spacing_mm=4.0 * sample_mm, return_faces=True)
+        self.points = pts
+        self.normals = normals[face]  #: (s, 3): the outward normal of the face each sample lies on
         self.tree = cKDTree(self.points)
 
     def distance(self, p: np.ndarray) -> np.ndarray:
@@ -131,6 +132,9 @@ class _Obstacle:
 
 #: How far round a branch that cannot keep clear the model is searched for a place to land, mm.
 LANDING_SEARCH_MM = 15.0
+
+#: A branch lands only on faces whose normal rises at least this much (z component).
+UP_FACING = 0.3
 
 #: How far a branch ending in the base runs into it, mm.
 BASE_OVERLAP_MM = 0.4
@@ -303,7 +307,10 @@ def plan_trees(
         if np.isfinite(z_hit):
             target = np.array([p[0], p[1], z_hit])
         else:
-            near = obstacle.points[obstacle.tree.query_ball_point(p, LANDING_SEARCH_MM)]
+            js = np.asarray(obstacle.tree.query_ball_point(p, LANDING_SEARCH_MM), dtype=np.int64)
+            # a tip lands on a face that looks up, or it would pass through the wall and out beneath it
+            js = js[obstacle.normals[js, 2] > UP_FACING]
+            near = obstacle.points[js]
             drop = p[2] - near[:, 2]
             near, drop = near[drop > 1e-3], drop[drop > 1e-3]
             if not len(near):
@@ -360,6 +367,12 @@ def plan_trees(
             b = node((p[0], p[1], z_below - depth), 0.5 * o.tip_mm)
             edges.append((mid, b))
             ends[b] = "model"
+            continue
+        if p[2] <= o.head_mm + o.foot_mm:  # close over the bed: a cone straight down onto it
+            b = node((p[0], p[1], 0.0), r_branch)
+            edges.append((t, b))
+            ends[b] = "bed"
+            feet.append((np.array([p[0], p[1], 0.0]), r_branch))
             continue
         hp = p - np.array([0.0, 0.0, o.head_mm])
         h = node(hp, r_branch)
