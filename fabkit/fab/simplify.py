@@ -27,6 +27,9 @@ PROTECT_ROUNDS = 3
 #: Radius of the region kept round each crossing, in wall thicknesses.
 PROTECT_RADIUS = 2.0
 
+#: Figures of the thickened solid that the later stages and the report read, carried through.
+CARRIED = ("scale_mm", "thickness_mm", "label_names", "mode", "strut_mm")
+
 #: Tolerances (fractions of the wall thickness) tried with manifold3d's simplify.
 _TOLERANCE_STEPS = (0.005, 0.01, 0.02, 0.05)
 
@@ -188,7 +191,9 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
                 if ok and len(Ft) <= max_faces:
                     break
 
-    info = dict(solid.info)
+    # What the stages after this one read of the thickened solid; the rest of thicken's figures stay its own.
+    info = {k: solid.info[k] for k in CARRIED if k in solid.info}
+    info.update({k: solid.info[k] for k in ("wall_min_mm", "wall_p01_mm", "genus") if k in solid.info})
     if method == "none":
         deviation = 0.0
         labels = np.asarray(solid.face_labels, np.int32)
@@ -218,6 +223,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
             "deviation_mm": float(deviation),
             "target_reached": bool(len(F) <= max_faces),
             "attempts": attempts,
+            "vertices": int(len(V)),
             "volume_mm3": float(mesh_volume(V, F)),
             "area_mm2": float(mesh_area(V, F)),
             "simplify_seconds": round(time.monotonic() - t0, 3),

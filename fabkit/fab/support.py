@@ -385,6 +385,22 @@ def _fill_pockets(united):
     return big[0]
 
 
+def _volumes(model, base_part, total_mm3: float) -> dict:
+    """The print's volume split into the model, the base and the supports (mm^3), and the supports' share."""
+    from fabkit.meshops import manifold as m3
+
+    model_mm3 = float(model.volume())
+    with_base = float(m3.union([model, base_part]).volume()) if base_part is not None else model_mm3
+    supports = max(total_mm3 - with_base, 0.0)
+    return {
+        "volume_mm3": total_mm3,
+        "model_volume_mm3": model_mm3,
+        "base_volume_mm3": with_base - model_mm3,
+        "support_volume_mm3": supports,
+        "support_share": supports / total_mm3 if total_mm3 > 0 else 0.0,
+    }
+
+
 def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, base_label: int, strut_label: int):
     """Per output triangle of ``mesh`` (:class:`fabkit.meshops.manifold.LabelledArrays`): the model's label (through its source face id), ``base`` or ``supports``."""
     labels = np.full(len(mesh.faces), strut_label, dtype=np.int32)
@@ -533,8 +549,13 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         tips = np.array([s.top for s in struts], dtype=np.float64).reshape(-1, 3) - np.array([0.0, 0.0, z_shift])
         landing = {k: sum(s.bottom == k for s in struts) for k in ("bed", "base", "model")}
         n_supports = len(struts)
+    volumes = _volumes(model, base_part, float(united.volume()))
     info = {
-        **{k: v for k, v in solid.info.items() if k != "label_names"},
+        **{k: solid.info[k] for k in ("scale_mm", "thickness_mm") if k in solid.info},
+        "faces": int(len(Fout)),
+        "vertices": int(len(Vout)),
+        "supports_kind": "tree" if tree is not None else ("struts" if struts else "none"),
+        **volumes,
         "orientation": {"matrix": R.tolist(), "euler_deg": euler_deg_from_rotation(R)},
         "base": plan.info,
         "supports": n_supports,
@@ -549,7 +570,6 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         },
         "contact_area_mm2": after.contact_area_mm2,
         "extents_mm": [float(x) for x in Vout.max(axis=0) - Vout.min(axis=0)],
-        "volume_mm3": float(united.volume()),
         "label_names": out_names,
     }
     return Solid(vertices=Vout, faces=Fout, face_labels=out_labels, info=info)

@@ -14,7 +14,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 2
+VERSION = 3
 
 
 class Section(SectionModel):
