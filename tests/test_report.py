@@ -162,6 +162,14 @@ def test_summary_rows_and_table(mushroom_report):
     fit = next(r for r in rows if r[1] == "fit")
     assert fit[2] == "30 x 30 x 25 mm"
     assert verdict(mushroom_report) == "not printable: fails overhang"
+    supported = {
+        **mushroom_report,
+        "support": {"supports": 311, "support_share": 0.312, "supports_landing": {"bed": 10, "base": 0, "model": 41}},
+        "checks": [*mushroom_report["checks"], {"name": "slicer", "status": "pass", "slicer": {"time_s": 13080.0, "slice_s": 29.0}}],
+    }
+    assert verdict(supported) == (
+        "not printable: fails overhang; supports: 31 % of the material, 311 tips (41 on the model); PrusaSlicer 3 h 38 min, sliced in 29 s"
+    )
     from rich.console import Console
 
     console = Console(record=True, width=160)
@@ -238,3 +246,14 @@ def test_key_figures_lead_the_page_and_the_table(mushroom_report):
     report = {k: v for k, v in mushroom_report.items() if k != "images"}
     page = render_html(report, {})
     assert page.index("id='figures'") < page.index("<h2>Checks</h2>")
+
+
+def test_the_print_caption_names_only_the_markings_the_picture_has():
+    from fabkit.report.html import render_html
+
+    png = b"\x89PNG fake"
+    plain = render_html({"checks": [], "ok": True, "validate": {"print_legend": []}}, {"print": png})
+    marked = render_html({"checks": [], "ok": True, "validate": {"print_legend": ["supports", "overhang"]}}, {"print": png})
+    assert "Nothing is marked" in plain and "magenta" not in plain and "purple" not in plain
+    assert "overhangs with nothing below red" in marked and "supports pale blue" in marked
+    assert "orange" not in marked and "magenta" not in marked and "purple" not in marked

@@ -251,13 +251,29 @@ def test_checks_that_do_not_pass_name_the_recipe_key_that_helps():
     assert any("hint: raise thicken.thickness_mm" in r[3] for r in summary_rows(art.info))
 
 
+def test_no_hint_proposes_what_the_recipe_already_says():
+    from fabkit.report.validate import hint_for
+
+    bare = {"supports": "none", "orient": "none", "spacing_mm": 6.0, "base": "pedestal"}
+    held = {"supports": "auto", "orient": "auto", "spacing_mm": 6.0, "base": "plate"}
+    assert "support.supports: auto" in hint_for("overhang", bare) and "support.orient: auto" in hint_for("overhang", bare)
+    assert "spacing" not in hint_for("overhang", bare)
+    overhang = hint_for("overhang", held)
+    assert "support.supports" not in overhang and "support.orient" not in overhang
+    assert "support.spacing_mm (now 6 mm)" in overhang
+    assert hint_for("islands", held) is None  # nothing left to propose
+    assert "support.base: plate" not in (hint_for("stability", held) or "")
+    assert "support.base: plate" in hint_for("stability", bare) and "foot_diameter" in hint_for("stability", bare)
+
+
 def test_every_recipe_key_a_hint_names_exists():
     import re
 
     from fabkit.report.validate import RECIPE_HINTS
     from fabkit.stages import BY_NAME
 
-    keys = {k for hint in RECIPE_HINTS.values() for k in re.findall(r"\b([a-z]+(?:\.[a-z_]+)+)\b", hint)}
+    keys = {k for hints in RECIPE_HINTS.values() for _, text in hints for k in re.findall(r"\b([a-z]+(?:\.[a-z_]+)+)\b", text)}
+    keys |= {key for hints in RECIPE_HINTS.values() for key, _ in hints}
     assert len(keys) >= 10
     for key in keys:
         stage_name, *path = key.split(".")

@@ -26,6 +26,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import time
 import tempfile
 from pathlib import Path
 
@@ -161,15 +162,17 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
         if material.get("filament_mm"):
             cmd += ["--filament-diameter", f"{material['filament_mm']:g}"]
         cmd.append(str(model))
+        t0 = time.perf_counter()
         try:
             proc = subprocess.run(cmd, capture_output=True, encoding="utf-8", errors="replace", timeout=SLICER_TIMEOUT_S, cwd=tmp)
         except subprocess.TimeoutExpired:
             return {"ok": False, "timed_out": True, "error": f"prusa-slicer took longer than {SLICER_TIMEOUT_S} s"}
+        slice_s = round(time.perf_counter() - t0, 1)
         if proc.returncode != 0 or not out.exists():
             lines = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip() and "[trace]" not in ln and "[debug]" not in ln]
             return {"ok": False, "error": " / ".join(lines[-3:]) or f"exit code {proc.returncode}"}
         figures = parse_gcode_figures(out.read_text(errors="replace"))
-    return {"ok": True, **figures}
+    return {"ok": True, "slice_s": slice_s, **figures}
 
 
 def _estimate(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None) -> dict:

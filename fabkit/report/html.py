@@ -32,7 +32,7 @@ SECTIONS = (
 CAPTIONS = {
     "residual": "The embedded surface, edges coloured by their length error (green exact, red off).",
     "poincare": "The same mesh in the Poincaré disk (or its model), edges coloured the same way.",
-    "print": "The print from three sides: overhangs red, thin walls orange, crossings purple, island starts magenta.",
+    "print": "The print from three sides.",
     "islands": "Where each island starts: the layer and its height.",
 }
 
@@ -114,11 +114,24 @@ def _checks_table(checks: list[dict]) -> str:
     return "\n".join(rows)
 
 
-def _figures(images: dict[str, bytes]) -> str:
+#: How the print views mark each thing the legend may name.
+MARKINGS = {
+    "supports": "supports pale blue",
+    "overhang": "overhangs with nothing below red",
+    "thin wall": "thin walls orange",
+    "crossing faces": "crossing faces purple",
+    "island start": "island starts magenta",
+}
+
+
+def _figures(images: dict[str, bytes], legend: list[str] | None = None) -> str:
     order = [k for k in CAPTIONS if k in images] + sorted(k for k in images if k not in CAPTIONS)
     out = []
     for name in order:
         caption = CAPTIONS.get(name, name)
+        if name == "print":  # name only the markings the picture has
+            marked = [MARKINGS[m] for m in (legend or []) if m in MARKINGS]
+            caption += (" Marked: " + ", ".join(marked) + ".") if marked else " Nothing is marked: no overhang, thin wall, crossing or island start was found."
         out.append(
             f"<figure id='fig-{_e(name)}'><img alt='{_e(name)}' src='{_data_uri(images[name])}'>"
             f"<figcaption>{_e(caption)}</figcaption></figure>"
@@ -172,7 +185,7 @@ def render_html(report: dict, images: dict[str, bytes]) -> str:
     parts.append(_checks_table(report.get("checks", [])))
     if images:
         parts.append("<h2>Pictures</h2>")
-        parts.append(_figures(images))
+        parts.append(_figures(images, (report.get("validate") or {}).get("print_legend")))
     shown = False
     for key, caption in SECTIONS:
         if isinstance(report.get(key), dict):

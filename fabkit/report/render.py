@@ -267,7 +267,7 @@ def _draw_print(pl, pm, marks: dict) -> None:
         pl.add_mesh(pv.PolyData(pts), color=COLOURS["island"], point_size=14, render_points_as_spheres=True)
 
 
-def _legend(marks: dict, pm=None) -> list:
+def legend(marks: dict, pm=None) -> list:
     items = []
     if pm is not None and pm.strut_faces is not None and len(pm.strut_faces):
         items.append(["supports", np.array(COLOURS["support"]) / 255])
@@ -312,7 +312,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
         ("front (-y)", (0.0, -1.0, 0.0)),
         ("from below", (0.7, -0.7, -1.6)),
     )
-    legend = _legend(marks, pm)
+    items = legend(marks, pm)
     for i, (label, direction) in enumerate(views):
         pl.subplot(0, i)
         pl.set_background("white")
@@ -321,7 +321,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
         pl.camera_position = [tuple(centre + dist * d / np.linalg.norm(d)), tuple(centre), (0.0, 0.0, 1.0)]
         pl.add_text(label, font_size=9, color="black")
         if i == 0:
-            for k, (name, colour) in enumerate(reversed(legend)):
+            for k, (name, colour) in enumerate(reversed(items)):
                 pl.add_text(f"- {name}", position=(10, 10 + 20 * k), font_size=10, color=tuple(colour))
         pl.reset_camera()
     out = {"print": _shot(pl)}

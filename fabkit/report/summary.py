@@ -38,7 +38,11 @@ def fmt_value(value: Any, unit: str = "") -> str:
 
 
 def verdict(report: dict) -> str:
-    """One line: ``printable`` / ``not printable: fails a, b``, with the warnings counted."""
+    """One line: ``printable`` / ``not printable: fails a, b``, the warnings counted, what the supports cost and the slicer's result.
+
+    ``printable (1 warning: overhang); supports: 31 % of the material, 311 tips
+    (41 on the model); PrusaSlicer 3 h 38 min, sliced in 29 s``.
+    """
     checks = report.get("checks", [])
     fails = [c["name"] for c in checks if c.get("status") == "fail"]
     warns = [c["name"] for c in checks if c.get("status") == "warn"]
@@ -46,7 +50,34 @@ def verdict(report: dict) -> str:
     head = "printable" if ok and not fails else "not printable: fails " + ", ".join(fails)
     if warns:
         head += f" ({len(warns)} warning{'s' if len(warns) > 1 else ''}: {', '.join(warns)})"
-    return head
+    return "; ".join([head, *_support_phrase(report.get("support") or {}), *_slicer_phrase(report)])
+
+
+def _support_phrase(support: dict) -> list[str]:
+    """What the supports cost: their share of the print's volume, their tips, those standing on the model."""
+    n = support.get("supports")
+    if not n:
+        return []
+    share = support.get("support_share")
+    on_model = (support.get("supports_landing") or {}).get("model", 0)
+    cost = f"{100 * share:.0f} % of the material, " if share is not None else ""
+    return [f"supports: {cost}{n} tips ({on_model} on the model)"]
+
+
+def _slicer_phrase(report: dict) -> list[str]:
+    """PrusaSlicer's time and how long slicing took, where validate sliced; or that it did not finish."""
+    by = {c.get("name"): c for c in report.get("checks", [])}
+    sl = (by.get("slicer") or {}).get("slicer") or {}
+    if not sl:
+        return []
+    from fabkit.report.check_material import fmt_duration
+
+    if sl.get("time_s") is not None:
+        took = f", sliced in {sl['slice_s']:.0f} s" if sl.get("slice_s") is not None else ""
+        return [f"PrusaSlicer {fmt_duration(sl['time_s'])}{took}"]
+    if sl.get("timed_out"):
+        return [f"PrusaSlicer did not finish slicing ({sl.get('error', 'out of time')})"]
+    return []
 
 
 def key_figures(report: dict) -> str:

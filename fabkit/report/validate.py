@@ -17,25 +17,61 @@ from fabkit.artifact import Artifact
 
 
 #: What to change in the recipe when a check does not pass (shown with the message).
-RECIPE_HINTS: dict[str, str] = {
-    "solid": "the thickened solid is broken: report it, or try thicken.rim: flat",
-    "intersections": "the surface crosses itself at print scale: raise embed.clearance_mm or embed.repulsion, or lower thicken.thickness_mm",
-    "degenerate": "lower simplify.max_faces or set simplify.tolerance_mm",
-    "thickness": "raise thicken.thickness_mm (or validate.printer.min_wall_mm if your printer manages thinner walls)",
-    "overhang": "support.supports: auto (or lower support.spacing_mm), or support.orient: auto",
-    "islands": "support.supports: auto, or support.orient: auto",
-    "fit": "lower thicken.size_mm, or set validate.printer.bed_mm to your bed",
-    "stability": "support.base: plate (or a wider support.foot_diameter_mm)",
-    "fidelity": "lower embed.tolerance.rms, raise embed.max_iterations or embed.time_limit_s",
-    "slicer": "open the STL in PrusaSlicer to see why it refuses it",
+RECIPE_HINTS: dict[str, list[tuple[str, str]]] = {
+    "solid": [("thicken.rim", "the thickened solid is broken: report it, or try thicken.rim: flat")],
+    "intersections": [
+        ("embed.clearance_mm", "the surface crosses itself at print scale: raise embed.clearance_mm or embed.repulsion"),
+        ("thicken.thickness_mm", "lower thicken.thickness_mm"),
+    ],
+    "degenerate": [("simplify.max_faces", "lower simplify.max_faces or set simplify.tolerance_mm")],
+    "thickness": [("thicken.thickness_mm", "raise thicken.thickness_mm (or validate.printer.min_wall_mm if your printer manages thinner walls)")],
+    "overhang": [
+        ("support.supports", "support.supports: auto"),
+        ("support.spacing_mm", "a smaller support.spacing_mm"),
+        ("support.orient", "support.orient: auto"),
+    ],
+    "islands": [("support.supports", "support.supports: auto"), ("support.orient", "support.orient: auto")],
+    "fit": [("thicken.size_mm", "lower thicken.size_mm, or set validate.printer.bed_mm to your bed")],
+    "stability": [("support.base", "support.base: plate"), ("support.foot_diameter_mm", "a wider support.foot_diameter_mm")],
+    "fidelity": [("embed.tolerance", "lower embed.tolerance.rms, raise embed.max_iterations or embed.time_limit_s")],
+    "slicer": [("validate.slicer", "open the STL in PrusaSlicer to see why it refuses it")],
+}
+
+#: When a hint's alternative is already what the recipe says, it is left out: (key, value) -> test of the settings.
+_ALREADY = {
+    "support.supports": lambda s: s.get("supports") not in (None, "none"),
+    "support.orient": lambda s: s.get("orient") == "auto",
+    "support.spacing_mm": lambda s: s.get("supports") in (None, "none"),
+    "support.base": lambda s: s.get("base") == "plate",
+    "support.foot_diameter_mm": lambda s: s.get("base") != "pedestal",
 }
 
 
-def add_hints(checks: list[dict]) -> None:
-    """Give every check that does not pass the recipe key that helps (``hint``)."""
+def hint_for(name: str, settings: dict | None = None) -> str | None:
+    """The hint of a check that does not pass: its alternatives joined, less those the recipe already has."""
+    settings = settings or {}
+    alternatives = []
+    for key, text in RECIPE_HINTS.get(name, []):
+        test = _ALREADY.get(key)
+        if settings and test is not None and test(settings):
+            continue
+        if key == "support.spacing_mm" and settings.get("spacing_mm") is not None:
+            text += f" (now {settings['spacing_mm']:g} mm)"
+        alternatives.append(text)
+    return ", or ".join(alternatives) or None
+
+
+def add_hints(checks: list[dict], settings: dict | None = None) -> None:
+    """Give every check that does not pass the recipe keys that help (``hint``), leaving out what ``settings`` already has.
+
+    ``settings``: the support section's ``supports``, ``orient``, ``spacing_mm``
+    and ``base``, where the print came from a recipe.
+    """
     for c in checks:
         if c["status"] != "pass" and c["name"] in RECIPE_HINTS and not c["message"].startswith("not checked"):
-            c["hint"] = RECIPE_HINTS[c["name"]]
+            hint = hint_for(c["name"], settings)
+            if hint:
+                c["hint"] = hint
 
 
 def print_mesh(solid) -> "PrintMesh":
@@ -104,6 +140,7 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     p = dict(params)
     reach = p.pop("support_reach_mm", None)
     in_slicer = bool(p.pop("supports_in_slicer", False))
+    settings = p.pop("support_settings", None)
     section = Section(**p)
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
     material = resolve_material(section.material, profile=section.printer.profile)
@@ -117,7 +154,7 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
         found, surface, embed, res = _fidelity(inputs)
         checks.append(found.entry)
     ok = all(c["status"] != "fail" for c in checks)
-    add_hints(checks)
+    add_hints(checks, settings)
 
     mat_info: dict[str, Any] = dict(material)
     for c in checks:
@@ -133,7 +170,10 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
         from fabkit.report.render import png_arrays
 
         arrays = png_arrays(images)
+    from fabkit.report.render import legend
+
     info = {"checks": checks, "ok": ok, "printer": printer, "material": mat_info}
+    info["print_legend"] = [name for name, _ in legend(run.marks, pm)]  # what the print views mark
     if errors:
         info["render_errors"] = errors
     return Artifact(arrays=arrays, info=info)

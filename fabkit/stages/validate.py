@@ -16,7 +16,7 @@ from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.stages._section import SectionModel
 
-VERSION = 3
+VERSION = 4
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
@@ -60,6 +60,8 @@ def params(recipe) -> dict:
     reach = getattr(support, "spacing_mm", None) if support is not None else None
     out["support_reach_mm"] = float(reach) if reach is not None else None
     out["supports_in_slicer"] = getattr(support, "supports", None) == "none"
+    if support is not None:  # so that a hint never proposes what the recipe already says
+        out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
     return out
 
 
