@@ -91,11 +91,19 @@ def build_variants(recipes: list[Path], jobs: int, workdir: Path) -> dict[str, d
 
     cache = ROOT / ".fabkit-cache"
     out: dict[str, dict[str, Path]] = {r.stem: {} for r in recipes}
-    for variant, overrides in (("fabkit", []), ("bare", ["support.supports=none"])):
-        prints = ROOT / "prints" if variant == "fabkit" else workdir / "bare"
-        print(f"== building {len(recipes)} recipes ({variant})", flush=True)
-        results = build_many([str(r) for r in recipes], jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
-        for r, result in zip(recipes, results):
+    plans = (
+        ("fabkit", [], ROOT / "prints"),
+        ("bare", ["support.supports=none"], workdir / "bare"),
+        # a model the base does not reach without supports (a dress hung above its pedestal) stands on the bed
+        ("bare", ["support.supports=none", "support.base=none"], workdir / "bed"),
+    )
+    for variant, overrides, prints in plans:
+        todo = [r for r in recipes if variant not in out[r.stem]]
+        if not todo:
+            continue
+        print(f"== building {len(todo)} recipes ({variant}: {' '.join(overrides) or 'as the recipe says'})", flush=True)
+        results = build_many([str(r) for r in todo], jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
+        for r, result in zip(todo, results):
             stl = prints / r.stem / f"{r.stem}.stl"
             if stl.exists():
                 out[r.stem][variant] = stl

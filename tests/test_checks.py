@@ -327,3 +327,25 @@ def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeyp
         entry = cm.check_slicer(PrintMesh(v, f), FDM, PLA).entry
         assert entry["status"] == status, entry["message"]
     assert "no way" in entry["message"]
+
+
+def test_a_support_holds_its_reach_above_it_and_the_skin_around_its_contact():
+    """near_anchor: within the reach above a tip; around the contact, a little below it too; nothing else."""
+    from fabkit.report.check_walls import near_anchor
+    from fabkit.report.limits import CONTACT_HOLD_MM
+
+    v, f = S.box()
+    pm = PrintMesh(v, f, anchors=np.array([[0.0, 0.0, 10.0]]))
+    pm.anchor_reach_mm = 4.0
+    h = CONTACT_HOLD_MM
+    points = np.array(
+        [
+            [3.0, 0.0, 12.0],  # within reach, above the tip
+            [3.0, 0.0, 9.9],  # within reach, a layer below the tip
+            [3.0, 0.0, 9.0],  # far from the contact and below it: nothing holds it
+            [0.6 * h, 0.0, 10.0 - 0.6 * h],  # the skin falling away around the contact
+            [0.6 * h, 0.0, 10.0 - 1.5 * h],  # too far below the contact
+            [5.0, 0.0, 11.0],  # out of reach
+        ]
+    )
+    np.testing.assert_array_equal(near_anchor(pm, points, 0.2), [True, True, False, True, False, False])

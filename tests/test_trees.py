@@ -130,3 +130,19 @@ def test_tree_supports_make_one_clean_body(base):
     assert landing["model"] == 0
     assert 0 < landing["bed"] + landing["base"] < len(contacts)
     assert s.info["overhang_area_mm2"]["unsupported"] < 0.1 * s.info["overhang_area_mm2"]["before"]
+
+
+def test_a_straight_branch_is_one_tube_and_a_bend_keeps_its_ring():
+    """_fewer_rings keeps both ends, the bend and where the taper changes; drops the rest."""
+    from fabkit.fab.trees import RING_TOLERANCE_MM, _fewer_rings
+
+    z = np.linspace(0.0, 50.0, 101)
+    straight = np.column_stack([np.zeros_like(z), np.zeros_like(z), z])
+    np.testing.assert_array_equal(_fewer_rings(straight, np.full(101, 0.5)), [0, 100])
+    np.testing.assert_array_equal(_fewer_rings(straight, np.linspace(1.0, 0.5, 101)), [0, 100])  # a linear taper
+    bent = straight.copy()
+    bent[50:, 0] = 0.5 * (z[50:] - 25.0)  # leans from node 50 on
+    assert set(_fewer_rings(bent, np.full(101, 0.5))) == {0, 50, 100}
+    kinked = np.full(101, 0.5)
+    kinked[60:] = 0.5 + 10 * RING_TOLERANCE_MM  # the radius steps at node 60
+    assert {59, 60} <= set(_fewer_rings(straight, kinked))

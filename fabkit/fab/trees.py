@@ -65,7 +65,7 @@ class TreeOptions:
     merge_mm: float = 25.0
     foot_mm: float = 1.0
     sample_mm: float = 0.6
-    segments: int = 10
+    segments: int = 8
 
 
 @dataclass
@@ -534,6 +534,37 @@ def chains(tree: Tree) -> list[np.ndarray]:
     return out
 
 
+#: A run's tube keeps a ring where the branch leaves the straight line (or the linear taper)
+#: between the rings kept either side by more than this, mm.
+RING_TOLERANCE_MM = 0.05
+
+
+def _fewer_rings(pts: np.ndarray, r: np.ndarray, tol: float = RING_TOLERANCE_MM) -> np.ndarray:
+    """Indices of the nodes of a run that its tube needs: both ends, and where it bends or its taper changes.
+
+    Douglas-Peucker on (x, y, z, r): a node is dropped when the segment between
+    the kept nodes either side passes within ``tol`` of it, radius included.
+    A straight branch a hundred steps long is then one segment.
+    """
+    P = np.column_stack([pts, r])
+    keep = np.zeros(len(P), bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(P) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        seg = P[b] - P[a]
+        t = np.clip((P[a + 1 : b] - P[a]) @ seg / max(float(seg @ seg), 1e-300), 0.0, 1.0)
+        dev = np.linalg.norm(P[a + 1 : b] - (P[a] + t[:, None] * seg), axis=1)
+        k = int(np.argmax(dev))
+        if dev[k] > tol:
+            m = a + 1 + k
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return np.flatnonzero(keep)
+
+
 def _split_at_bends(pts: np.ndarray, r: np.ndarray) -> list[int]:
     """Indices of a path's inner nodes where a tube would fold: its inner side reaches past the next ring."""
     if len(pts) < 3:
@@ -583,6 +614,8 @@ def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
         if len(path) < 2:
             continue
         pts = tree.points[path]
+        fewer = _fewer_rings(pts, r)
+        path, pts, r = path[fewer], pts[fewer], r[fewer]
         cuts = _split_at_bends(pts, r)
         bounds = [0, *cuts, len(path) - 1]
         for lo, hi in zip(bounds[:-1], bounds[1:]):

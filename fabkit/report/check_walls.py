@@ -164,7 +164,12 @@ def near_anchor(pm: PrintMesh, points: np.ndarray, layer_mm: float) -> np.ndarra
     """(p,) bool: points held up by a support strut of ``pm.anchors``.
 
     A point is held when an anchor lies within ``anchor_reach_mm`` of it
-    horizontally and between ``anchor_reach_mm`` below it and one layer above.
+    horizontally and between ``anchor_reach_mm`` below it and one layer above;
+    or, around the contact itself, when it lies within
+    :data:`~fabkit.report.limits.CONTACT_HOLD_MM` of an anchor horizontally
+    and no more than that below it: a support's tip sinks into the model and
+    its head widens beneath, so the skin around a contact rests on the head
+    even where it falls away a little from the point of contact.
     """
     out = np.zeros(len(points), dtype=bool)
     if pm.anchors is None or len(pm.anchors) == 0 or pm.anchor_reach_mm <= 0 or len(points) == 0:
@@ -182,6 +187,9 @@ def near_anchor(pm: PrintMesh, points: np.ndarray, layer_mm: float) -> np.ndarra
     which = np.fromiter((j for n in near for j in n), dtype=np.int64, count=int(counts.sum()))
     dz = points[owner, 2] - anchors[which, 2]
     ok = (dz >= -layer_mm) & (dz <= reach)
+    hold = L.CONTACT_HOLD_MM
+    d = np.hypot(*(points[owner, :2] - anchors[which, :2]).T)
+    ok |= (d <= hold) & (dz >= -hold) & (dz <= reach)
     out[np.unique(owner[ok])] = True
     return out
 

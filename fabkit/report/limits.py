@@ -25,6 +25,11 @@ SMALL_PART_MM = 3.0
 #: lowest point rest on the bed (the first layer prints them).
 CONTACT_LAYER_FRACTION = 0.5
 
+#: Around a support's contact (mm, horizontally and downwards) the model's skin
+#: rests on the support's head: the tip sinks into the model and the head is
+#: about a millimetre wide beneath it (``fabkit.fab.trees.TreeOptions.branch_mm``).
+CONTACT_HOLD_MM = 1.0
+
 #: Thin-wall samples covering more than this fraction of the surface fail the
 #: thickness check; fewer thin samples only warn (sharp edges, tips).
 THIN_AREA_FRACTION_FAIL = 0.01

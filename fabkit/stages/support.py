@@ -19,7 +19,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 11
+VERSION = 12
 
 
 class Section(SectionModel):
