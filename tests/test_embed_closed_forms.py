@@ -195,3 +195,32 @@ def test_paper_solvers_reduce_the_residual(solver):
     start = embed(m, EmbedOptions(solver=solver, max_iterations=1, time_limit_s=20))
     assert e.info["residual_rms"] < 0.2 * start.info["residual_rms"]
     assert e.info["stop_reason"] in ("converged", "max_iterations", "time_limit", "stalled")
+
+
+def _steep_fraction(x: np.ndarray, faces: np.ndarray, limit_deg: float = 45.0) -> float:
+    """Share of the embedded area whose faces lean further from vertical than ``limit_deg`` (either side down)."""
+    n = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])
+    area = np.linalg.norm(n, axis=1)
+    steep = np.abs(n[:, 2]) / area > np.sin(np.radians(limit_deg))
+    return float(area[steep].sum() / area.sum())
+
+
+@pytest.mark.slow  # two embeddings of a radius-2 disk, about a minute
+def test_printable_walls_cut_the_area_a_printer_cannot_hold():
+    """embed.printable: walls within the overhang limit over a floor at z = 0, lengths still within tolerance."""
+    # (a smaller disk is no test: nearly flat, it prints standing on its edge)
+    mesh = generate(disk.Section(radius=2.0, edge_length=0.3))
+    plain = embed(mesh, EmbedOptions(seed=0))
+    printable = embed(mesh, EmbedOptions(seed=0, steep=0.03, steep_deg=35.0))
+    assert printable.info["residual_rms"] <= 1e-3 and printable.info["residual_max"] <= 2e-2
+    assert printable.positions[:, 2].min() >= -1e-9  # the floor is at z = 0
+    # the plain embedding in its best pose of a dozen turned about x and y
+    def turned(a, b):
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+        ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+        return plain.positions @ (ry @ rx).T
+
+    angles = np.radians([0, 30, 60, 90])
+    flat = min(_steep_fraction(turned(a, b), mesh.faces) for a in angles for b in angles[:3])
+    assert _steep_fraction(printable.positions, mesh.faces) < 0.75 * flat

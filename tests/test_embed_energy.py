@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fabkit.embedding import intrinsic, quality
-from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Springs, vertex_areas
+from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Rising, Springs, Steepness, face_areas, vertex_areas
 from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
 from fabkit.surfaces import disk, generate
 
@@ -40,11 +40,18 @@ def _terms(mesh):
         "floor": Floor(z0=0.05, weight=7.0),
         "repulsion_cutoff": CutoffRepulsion(0.12, 0.2, 1.0, pd),
         "repulsion_coulomb": CoulombRepulsion(0.12, 0.2, 1.0, pd),
+        "steepness": Steepness(mesh.faces, face_areas(sides, -1.0), np.sin(np.radians(40.0)), -0.3, 0.4, 5.0, eps=1e-3),
+        "steepness_everywhere": Steepness(mesh.faces, face_areas(sides, -1.0), np.sin(np.radians(30.0)), 0.0, 0.0, 5.0),
+        "rising": Rising(mesh.edges[:, 0], mesh.edges[:, 1], np.full(len(mesh.edges), 0.02), np.full(len(mesh.edges), 3.0)),
     }
 
 
 @pytest.mark.parametrize(
-    "name", ["springs", "hinge", "hinge_regularised", "gravity", "floor", "repulsion_cutoff", "repulsion_coulomb"]
+    "name",
+    [
+        "springs", "hinge", "hinge_regularised", "gravity", "floor", "repulsion_cutoff", "repulsion_coulomb",
+        "steepness", "steepness_everywhere", "rising",
+    ],
 )
 def test_gradient_matches_finite_differences(mesh, name):
     term = _terms(mesh)[name]
@@ -166,3 +173,29 @@ def test_spring_laplacian_solver_inverts_the_stiffness_laplacian(mesh):
     q = np.random.default_rng(1).normal(size=(n - 1, 3))
     z = spring_laplacian_solver(energy, n, free)(q.ravel()).reshape(-1, 3)
     np.testing.assert_allclose(L @ z, q, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("tilt_deg, expected", [(0.0, 1.0), (30.0, None), (50.0, 0.0), (90.0, 0.0)])
+def test_steepness_of_a_tilted_square_against_its_closed_form(tilt_deg, expected):
+    """A square tilted by t from the horizontal has |n_z| = cos t: energy w/2 A (cos^2 t - c^2)^2 while cos t > c, else 0."""
+    t = np.radians(tilt_deg)
+    x = np.array([[0, 0, 0], [1, 0, 0], [1, np.cos(t), np.sin(t)], [0, np.cos(t), np.sin(t)]], float) + [0, 0, 5.0]
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    c = np.sin(np.radians(45.0))
+    term = Steepness(faces, np.array([0.5, 0.5]), c, floor=0.0, band=0.0, weight=2.0)
+    e, _ = term.value_grad(x)
+    closed = 0.5 * 2.0 * 1.0 * max(np.cos(t) ** 2 - c**2, 0.0) ** 2
+    np.testing.assert_allclose(e, closed, atol=1e-15)
+    if expected is not None:
+        assert (e > 0) == (expected > 0)
+    resting = Steepness(faces, np.array([0.5, 0.5]), c, floor=0.0, band=0.5, weight=2.0)
+    assert resting.value_grad(x - [0, 0, 5.0 + np.sin(t)])[0] == 0.0  # on the floor: left alone
+
+
+def test_rising_holds_only_edges_that_do_not_climb_enough():
+    """Rising: zero where the far end is higher by the rise, the squared shortfall where it is not."""
+    x = np.array([[0, 0, 0.0], [1, 0, 0.5], [2, 0, 0.4]])
+    term = Rising(np.array([0, 1]), np.array([1, 2]), np.array([0.2, 0.2]), np.array([1.0, 4.0]))
+    e, g = term.value_grad(x)
+    np.testing.assert_allclose(e, 0.5 * 4.0 * (0.5 - 0.4 + 0.2) ** 2)
+    np.testing.assert_allclose(g[:, 2], [0.0, 4.0 * 0.3, -4.0 * 0.3])

@@ -620,3 +620,17 @@ def test_base_outline_has_no_spike_or_slit_a_micrometre_wide():
     closed = _outline(with_slit, opt)
     assert len(closed.to_polygons()) == 1 and closed.area() == pytest.approx(100.0, rel=1e-3)  # the slit is shut
     assert OPEN_MM < 0.1  # far below what a nozzle draws: the outline keeps its shape
+
+
+def test_a_printable_embedding_stays_upright_under_orient_auto():
+    """embed.printable grows the walls upright: support.orient auto keeps that pose; a given orient still wins."""
+    from fabkit.recipe import load_recipe
+    from fabkit.stages import support as support_stage
+
+    base = {"surface": {"kind": "disk", "radius": 1.0, "edge_length": 0.2}}
+    plain = load_recipe(None, data=base)
+    printable = load_recipe(None, data={**base, "embed": {"printable": 0.03}})
+    turned = load_recipe(None, data={**base, "embed": {"printable": 0.03}, "support": {"orient": "flat"}})
+    assert support_stage.params(plain)["orient"] == "auto"
+    assert support_stage.params(printable)["orient"] == "none"
+    assert support_stage.params(turned)["orient"] == "flat"

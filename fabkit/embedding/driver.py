@@ -7,13 +7,13 @@ stage's effective parameters (hyperbolic units unless a name says ``_mm``).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
 from fabkit.embedding import intrinsic, quality
-from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Springs, vertex_areas
+from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Rising, Springs, Steepness, face_areas, vertex_areas
 from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
 from fabkit.embedding.schedule import Growth, grow
 from fabkit.embedding.solvers import SOLVERS, SolveResult, Stop
@@ -83,6 +83,15 @@ class EmbedOptions:
         Settled when the energy fell by less than this fraction in
         ``settle_window`` iterations.
     settle_window : int
+    steep : float
+        Weight of the printable-walls term (:class:`fabkit.embedding.energy.Steepness`;
+        0 turns it off): faces above the floor are pushed to within
+        ``steep_deg`` of vertical.
+    steep_deg : float
+        The overhang limit the walls keep to, degrees from vertical.
+    steep_band : float, hyperbolic units
+        Faces this close to the floor rest on the bed and are left alone (0: none is; a band
+        lets the surface crumple into it instead of standing up).
     """
 
     solver: str = "default"
@@ -112,6 +121,9 @@ class EmbedOptions:
     settle: str = "auto"
     settle_rtol: float = 1e-7
     settle_window: int = 100
+    steep: float = 0.0
+    steep_deg: float = 40.0
+    steep_band: float = 0.0
 
 
 def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
@@ -194,6 +206,38 @@ def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
     return x + rng.normal(0.0, 1e-3 * h, size=x.shape)
 
 
+#: How much a printable surface must rise per unit of intrinsic distance from its crease (see :class:`Rising`).
+RISE_SLOPE = 0.1
+
+
+def _rising(mesh: IntrinsicMesh, edges: np.ndarray, rest: np.ndarray, weight: float) -> Rising | None:
+    """The :class:`Rising` term about the crease of :func:`_folded`: the geodesic through the centre along theta = 0."""
+    curv = intrinsic.curvature_of(mesh.model)
+    if mesh.period is not None or curv > 0:
+        return None
+    r, theta = intrinsic.log_map(mesh.uv, centre_uv(mesh), mesh.model)
+    d = np.arcsinh(np.sinh(r) * np.abs(np.sin(theta))) if curv < 0 else r * np.abs(np.sin(theta))
+    a, b = edges[:, 0], edges[:, 1]
+    far = d[b] >= d[a]
+    i, j = np.where(far, a, b), np.where(far, b, a)
+    return Rising(i, j, RISE_SLOPE * np.abs(d[b] - d[a]), np.full(len(i), weight) * (np.median(rest) / rest) ** 2)
+
+
+def _folded(x: np.ndarray, centre: np.ndarray, limit_deg: float, floor: float) -> np.ndarray:
+    """The flat core folded along the line y = centre's y, both halves rising at ``limit_deg`` from vertical plus a margin.
+
+    A fold along a straight line is isometric; its crease rests on the floor
+    and both leaves stand steep enough to print, like a taco: the start of a
+    surface that grows upward instead of over the bed.
+    """
+    tilt = np.radians(max(limit_deg - 10.0, 5.0))  # from vertical
+    d = x[:, 1] - centre[1]
+    out = x.copy()
+    out[:, 1] = centre[1] + d * np.sin(tilt)
+    out[:, 2] = floor + np.abs(d) * np.cos(tilt)
+    return out
+
+
 def _disk_to_uhp(w: np.ndarray) -> np.ndarray:
     z = complex(w[0], w[1])
     h = 1j * (1 + z) / (1 - z)
@@ -259,8 +303,25 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
             [pair_distance(b, c), pair_distance(c, a), pair_distance(a, b)]
         )
         extra_terms.append(Gravity(options.gravity * vertex_areas(n, mesh.faces, sides, mesh.curvature)))
+    if options.steep > 0 and options.floor is None:
+        options = replace(options, floor=0.0)
     if options.floor is not None:
         extra_terms.append(Floor(float(options.floor), weight=1.0 / h**2))
+    steep = None
+    if options.steep > 0:
+        a, b, c = (mesh.faces[:, k] for k in range(3))
+        sides = np.column_stack([pair_distance(b, c), pair_distance(c, a), pair_distance(a, b)])
+        band = float(options.steep_band)
+        steep = Steepness(
+            mesh.faces,
+            face_areas(sides, mesh.curvature),
+            float(np.sin(np.radians(options.steep_deg))),
+            float(options.floor) if options.floor is not None else 0.0,
+            band,
+            float(options.steep) / h**2,
+            eps=0.05 * h**2,
+        )
+    rising = _rising(mesh, edges, edge_rest, float(options.steep) / h**2) if steep is not None else None
 
     hinge = None
     if options.hinge > 0:
@@ -285,7 +346,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     if options.settle not in ("auto", "on", "off"):
         raise ValueError(f"unknown settle {options.settle!r}; expected auto, on or off")
     # Gravity and a floor are loads the residual does not see: only a minimum of the energy shows them.
-    settle = options.settle == "on" or (options.settle == "auto" and (options.gravity != 0 or options.floor is not None))
+    settle = options.settle == "on" or (options.settle == "auto" and (options.gravity != 0 or options.floor is not None) and steep is None)
 
     deadline = t0 + float(options.time_limit_s)
     minimise = SOLVERS[SOLVER_OF[options.solver]]
@@ -303,6 +364,10 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         terms: list = [springs.subset(touch)]
         if hinge is not None:
             terms.append(hinge.subset_faces(placed[mesh.faces].all(axis=1), is_free))
+        if steep is not None:
+            terms.append(steep.subset_faces(placed[mesh.faces].all(axis=1) & is_free[mesh.faces].any(axis=1)))
+        if rising is not None:
+            terms.append(rising.subset(placed[rising.i] & placed[rising.j] & (is_free[rising.i] | is_free[rising.j])))
         if options.repulsion > 0:
             g = rep["gap"]
             terms.append(repulsion_cls(g, 3.0 * g, options.repulsion, pair_distance, active=np.nonzero(placed)[0]))
@@ -330,6 +395,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         dist = intrinsic.graph_distance(n, edges, edge_rest, source)
         if start == "flat":
             x0 = _core_positions(mesh, source, rng)
+            if steep is not None and len(source) == 1:
+                x0 = _folded(x0, x0[source[0]], options.steep_deg, steep.floor)
         else:
             x0 = STARTS[start](mesh, rng)
         growth = Growth(ring_width=options.ring_width, window=options.window, core=max(0.5, 3 * h) if len(source) == 1 else max(options.ring_width, 2 * h))
@@ -364,9 +431,16 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         raise ValueError(f"unknown schedule {schedule!r}; expected auto, grow or none")
     # The hinge trades a little length error for smoothness; where it keeps the
     # residual above tolerance, soften it tenfold (up to three times) and polish.
+    # The printable walls' terms trade length error for steepness in the same way: softened with the
+    # hinge, they keep the shape they have made while the lengths come back within tolerance.
     softened = 0
-    while hinge is not None and results[-1].stop_reason == "stalled" and softened < 3 and time.monotonic() < deadline and budget["left"] > 0:
-        hinge = Hinge(hinge.faces, hinge.fa, hinge.fb, hinge.weight / 10, hinge.eps)
+    softens = hinge is not None or steep is not None
+    while softens and results[-1].stop_reason == "stalled" and softened < 3 and time.monotonic() < deadline and budget["left"] > 0:
+        if hinge is not None:
+            hinge = Hinge(hinge.faces, hinge.fa, hinge.fb, hinge.weight / 10, hinge.eps)
+        if steep is not None:
+            steep = replace(steep, weight=steep.weight / 10)
+            rising = replace(rising, weight=rising.weight / 10) if rising is not None else None
         softened += 1
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
 

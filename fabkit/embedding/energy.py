@@ -157,40 +157,39 @@ class Energy:
         return out
 
 
-def vertex_areas(n: int, faces: np.ndarray, rest_edge_of_face: np.ndarray, curvature: float) -> np.ndarray:
-    """Intrinsic area per vertex: a third of each incident triangle's area.
+def face_areas(rest_edge_of_face: np.ndarray, curvature: float) -> np.ndarray:
+    """Intrinsic area of each triangle from its side lengths (hyperbolic units^2).
 
     Parameters
     ----------
-    n : int
-    faces : (m, 3) int64
     rest_edge_of_face : (m, 3) float64, hyperbolic units
-        Intrinsic side lengths of each face (opposite vertex 0, 1, 2 in any
-        fixed order).
+        Intrinsic side lengths of each face (in any fixed order).
     curvature : float
         -1, 0 or +1: triangles' areas are their angle excess/defect off the
         Euclidean case, by the laws of cosines.
+    """
+    a, b, c = rest_edge_of_face.T
+    if curvature == 0:
+        s = 0.5 * (a + b + c)
+        return np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0.0))
+    ch, sh = (np.cosh, np.sinh) if curvature < 0 else (np.cos, np.sin)
+
+    def angle(opp, s1, s2):
+        cos = (ch(s1) * ch(s2) - ch(opp)) / (sh(s1) * sh(s2)) if curvature < 0 else (ch(opp) - ch(s1) * ch(s2)) / (sh(s1) * sh(s2))
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    total = angle(a, b, c) + angle(b, c, a) + angle(c, a, b)
+    return np.abs(np.pi - total)
+
+
+def vertex_areas(n: int, faces: np.ndarray, rest_edge_of_face: np.ndarray, curvature: float) -> np.ndarray:
+    """Intrinsic area per vertex: a third of each incident triangle's area (:func:`face_areas`).
 
     Returns
     -------
     (n,) float64, hyperbolic units^2
     """
-    a, b, c = rest_edge_of_face.T
-    if curvature == 0:
-        s = 0.5 * (a + b + c)
-        area = np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0.0))
-    else:
-        if curvature < 0:
-            ch, sh = np.cosh, np.sinh
-        else:
-            ch, sh = np.cos, np.sin
-
-        def angle(opp, s1, s2):
-            cos = (ch(s1) * ch(s2) - ch(opp)) / (sh(s1) * sh(s2)) if curvature < 0 else (ch(opp) - ch(s1) * ch(s2)) / (sh(s1) * sh(s2))
-            return np.arccos(np.clip(cos, -1.0, 1.0))
-
-        total = angle(a, b, c) + angle(b, c, a) + angle(c, a, b)
-        area = np.abs(np.pi - total)
+    area = face_areas(rest_edge_of_face, curvature)
     out = np.zeros(n)
     for k in range(3):
         out += np.bincount(faces[:, k], weights=area / 3.0, minlength=n)
@@ -261,3 +260,111 @@ class Hinge:
         if vertex_mask is not None:
             keep &= vertex_mask[self.faces[self.fa]].any(axis=1) | vertex_mask[self.faces[self.fb]].any(axis=1)
         return self.subset(keep)
+
+
+@dataclass
+class Steepness:
+    """Walls that print without support: ``w/2 sum a_f s(z_f) max(0, n_z^2 - c^2)^2`` over faces.
+
+    A face prints without support when its unit normal's vertical component
+    ``n_z`` (either side of the sheet faces down) is at most ``c = sin(limit)``
+    in size, the limit being the printer's overhang angle from vertical. The
+    term pushes every face steeper than that up towards the limit. Faces on
+    the floor rest on the bed: ``s`` rises smoothly from 0 at ``floor`` to 1
+    at ``floor + band`` (face centroid height), so they are left alone.
+
+    Attributes
+    ----------
+    faces : (m, 3) int64
+    area : (m,) float64, hyperbolic units^2
+        Intrinsic face areas (the weight of each face; fixed, so that shrinking a face earns nothing).
+    c : float
+        ``sin`` of the overhang limit (0.707 for 45 degrees from vertical).
+    floor, band : float, hyperbolic units
+    weight : float
+    eps : float, hyperbolic units^2
+        Regularisation of the normal, as in :class:`Hinge`.
+    """
+
+    faces: np.ndarray
+    area: np.ndarray
+    c: float
+    floor: float
+    band: float
+    weight: float
+    eps: float = 0.0
+    name: str = "steepness"
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        f = self.faces
+        a, b, cc = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
+        u, v = b - a, cc - a
+        N = cross(u, v)
+        norm = np.sqrt(np.einsum("ij,ij->i", N, N) + self.eps**2)
+        nz = N[:, 2] / norm
+        p = np.maximum(nz * nz - self.c * self.c, 0.0)
+        if self.band > 0:
+            t = np.clip(((a[:, 2] + b[:, 2] + cc[:, 2]) / 3.0 - self.floor) / self.band, 0.0, 1.0)
+            s = t * t * (3.0 - 2.0 * t)  # smoothstep
+            ds = np.where((t > 0) & (t < 1), 6.0 * t * (1.0 - t) / self.band, 0.0)
+        else:
+            s, ds = np.ones(len(f)), np.zeros(len(f))
+        wa = self.weight * self.area
+        energy = 0.5 * dot(wa * s, p * p)
+        dnz = wa * s * p * 2.0 * nz  # dE/dn_z
+        nrm = N / norm[:, None]
+        dn = np.zeros_like(N)
+        dn[:, 2] = dnz
+        gN = (dn - (dnz * nrm[:, 2])[:, None] * nrm) / norm[:, None]
+        gb = cross(v, gN)
+        gc = cross(gN, u)
+        ga = -(gb + gc)
+        dz = 0.5 * wa * p * p * ds / 3.0  # through the centroid's height
+        for g in (ga, gb, gc):
+            g[:, 2] += dz
+        n = len(x)
+        grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)
+        return energy, grad
+
+    def subset_faces(self, face_mask: np.ndarray) -> "Steepness":
+        """The term on the faces where ``face_mask`` (m,) bool is true."""
+        return Steepness(self.faces[face_mask], self.area[face_mask], self.c, self.floor, self.band, self.weight, self.eps, self.name)
+
+
+@dataclass
+class Rising:
+    """No hanging edges: ``w/2 sum max(0, z_i - z_j + slope (d_j - d_i))^2 / l^2`` over edges with ``d_j > d_i``.
+
+    ``d`` is an intrinsic distance from where the surface rests on the floor
+    (the crease of a folded start). Every vertex then has a neighbour nearer
+    the floor that is lower than it, so no part of the surface starts in mid
+    air: the slicer's layers all grow from the bed, as coral grows from its
+    foot.
+
+    Attributes
+    ----------
+    i, j : (k,) int64
+        Edges, ``j`` the end farther from the floor.
+    rise : (k,) float64, hyperbolic units
+        ``slope (d_j - d_i)``: how much higher ``j`` must be.
+    weight : (k,) float64
+        Per edge, ``w / l^2``.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    rise: np.ndarray
+    weight: np.ndarray
+    name: str = "rising"
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        short = np.maximum(x[self.i, 2] - x[self.j, 2] + self.rise, 0.0)
+        energy = 0.5 * dot(self.weight, short * short)
+        f = self.weight * short
+        n = len(x)
+        g = np.zeros((n, 3))
+        g[:, 2] = np.bincount(self.i, weights=f, minlength=n) - np.bincount(self.j, weights=f, minlength=n)
+        return energy, g
+
+    def subset(self, mask: np.ndarray) -> "Rising":
+        return Rising(self.i[mask], self.j[mask], self.rise[mask], self.weight[mask], self.name)

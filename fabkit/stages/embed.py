@@ -26,7 +26,7 @@ from pydantic import Field
 
 from fabkit.stages._section import SectionModel
 
-VERSION = 4
+VERSION = 5
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
@@ -74,6 +74,16 @@ class Section(SectionModel):
     )
     ring_width: float = Field(default=0.1, gt=0, description="growth schedule: width of each ring added, hyperbolic units")
     window: float = Field(default=0.6, gt=0, description="growth schedule: width of the band relaxed after each ring, hyperbolic units")
+    printable: float = Field(
+        default=0.0,
+        ge=0,
+        description="weight of the printable-walls term (0: off): every face above the floor is pushed to within "
+        "printable_deg of vertical, so that the print grows upward like coral and needs few supports or none; "
+        "with it the floor is at z = 0 unless embed.floor says otherwise",
+    )
+    printable_deg: float = Field(
+        default=40.0, gt=0, lt=90, description="overhang limit the printable walls keep to, degrees from vertical (a margin under the printer's)"
+    )
     settle: Literal["auto", "on", "off"] = Field(
         default="auto",
         description="on: once the edge lengths meet the tolerance, keep minimising until the energy falls by less than 1e-7 "
@@ -155,6 +165,8 @@ def options_from_params(p: dict):
         ring_width=float(p["ring_width"]),
         window=float(p["window"]),
         settle=p["settle"],
+        steep=float(p.get("printable", 0.0)),
+        steep_deg=float(p.get("printable_deg", 40.0)),
     )
 
 

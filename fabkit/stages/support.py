@@ -19,7 +19,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 12
+VERSION = 13
 
 
 class Section(SectionModel):
@@ -29,7 +29,8 @@ class Section(SectionModel):
         "auto",
         description=(
             "how the print lies on the bed: 'auto' (least overhang area, most bed contact, among the "
-            "convex hull's large faces and 200 directions; on a pedestal or a rim only up or upside down), "
+            "convex hull's large faces and 200 directions; on a pedestal or a rim only up or upside down; "
+            "with embed.printable, upright as embedded: its walls were grown to print that way up), "
             "'flat' (lying on its thinnest width, the better side down: disks and other sheets), "
             "'none' (as thickened), or [rx, ry, rz] in degrees (about the fixed x, then y, then z axis)"
         ),
@@ -82,8 +83,16 @@ class Section(SectionModel):
 
 
 def params(recipe) -> dict:
-    """The support section, as the cache key and :func:`run` read it."""
-    return recipe.support.model_dump(mode="json")
+    """The support section, as the cache key and :func:`run` read it.
+
+    A printable embedding (``embed.printable``) was grown upright, its walls
+    within the overhang limit that way up: ``orient: auto`` keeps it so.
+    """
+    out = recipe.support.model_dump(mode="json")
+    embed = getattr(recipe, "embed", None)
+    if out["orient"] == "auto" and float(getattr(embed, "printable", 0.0) or 0.0) > 0:
+        out["orient"] = "none"
+    return out
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
