@@ -18,6 +18,12 @@ For multi-material printing, the triangles also carry PrusaSlicer's
 region ``k`` of the labels in use is painted with extruder ``k + 1``. It is
 written only when 2 to 15 labels are in use.
 
+With ``slicer_config`` (the hand-off of ``support.supports: slicer``, see
+:mod:`fabkit.io.slicer_config`) the package also holds PrusaSlicer's
+``Metadata/Slic3r_PE.config``, and ``offset_mm`` places the build item (the
+middle of the bed those settings describe), so that the file opens ready to
+slice.
+
 The bytes are deterministic: fixed entry order, fixed timestamps (1980-01-01),
 fixed permissions, numbers formatted the same way every time.
 """
@@ -27,7 +33,7 @@ from __future__ import annotations
 import io
 import zipfile
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -60,6 +66,10 @@ _RELS = (
     f'<Relationship Target="/{MODEL_PATH}" Id="rel0" Type="{REL_3DMODEL}"/>'
     "</Relationships>\n"
 )
+
+
+#: [Content_Types].xml of a package that also holds a ``.config`` entry.
+_CONTENT_TYPES_CONFIG = _CONTENT_TYPES.replace("</Types>", '<Default Extension="config" ContentType="text/plain"/></Types>')
 
 
 def _hex_color(c) -> str:
@@ -107,6 +117,7 @@ def model_xml(
     label_names: Sequence[str] | None = None,
     colors: Sequence | None = None,
     title: str = "fabkit print",
+    offset_mm: Sequence[float] | None = None,
 ) -> str:
     """The text of ``3D/3dmodel.model``; see :func:`threemf_bytes`."""
     V = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
@@ -159,7 +170,11 @@ def model_xml(
             f'<triangle v1="{a}" v2="{b}" v3="{c}" pid="1" p1="{lab}"/>\n'
             for (a, b, c), lab in zip(F.tolist(), labels.tolist())
         ]
-    out.append('</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid="2"/>\n</build>\n</model>\n')
+    item = '<item objectid="2"/>'
+    if offset_mm is not None:
+        tx, ty, tz = (float(v) for v in offset_mm)
+        item = f'<item objectid="2" transform="1 0 0 0 1 0 0 0 1 {tx:.9g} {ty:.9g} {tz:.9g}"/>'
+    out.append(f"</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n{item}\n</build>\n</model>\n")
     return "".join(out)
 
 
@@ -170,6 +185,8 @@ def threemf_bytes(
     label_names: Sequence[str] | None = None,
     colors: Sequence | None = None,
     title: str = "fabkit print",
+    slicer_config: Mapping[str, str] | None = None,
+    offset_mm: Sequence[float] | None = None,
 ) -> bytes:
     """Encode a closed mesh with labelled regions as a 3MF package.
 
@@ -186,20 +203,30 @@ def threemf_bytes(
         in [0, 1]; default :data:`PALETTE`.
     title : str
         The object's name and the file's Title metadata.
+    slicer_config : mapping of str to str, optional
+        PrusaSlicer settings (key, value as text) written to
+        ``Metadata/Slic3r_PE.config``
+        (:func:`fabkit.io.slicer_config.config_text`); none when omitted.
+    offset_mm : (3,) float, mm, optional
+        Translation of the build item (the mesh's vertices stay as given);
+        none when omitted.
 
     Returns
     -------
     bytes
         The zip package; the same input gives the same bytes.
     """
-    xml = model_xml(vertices, faces, face_labels, label_names, colors, title)
-    return _zip(
-        [
-            ("[Content_Types].xml", _CONTENT_TYPES.encode()),
-            ("_rels/.rels", _RELS.encode()),
-            (MODEL_PATH, xml.encode("utf-8")),
-        ]
-    )
+    xml = model_xml(vertices, faces, face_labels, label_names, colors, title, offset_mm)
+    entries = [
+        ("[Content_Types].xml", (_CONTENT_TYPES if slicer_config is None else _CONTENT_TYPES_CONFIG).encode()),
+        ("_rels/.rels", _RELS.encode()),
+        (MODEL_PATH, xml.encode("utf-8")),
+    ]
+    if slicer_config is not None:
+        from fabkit.io.slicer_config import CONFIG_PATH, config_text
+
+        entries.append((CONFIG_PATH, config_text(slicer_config).encode("utf-8")))
+    return _zip(entries)
 
 
 def write_threemf(path: str | Path, *args, **kwargs) -> None:
