@@ -43,7 +43,9 @@ TARGET_EXTENSIONS = ("pdf", "svg", "txt", "png")
 def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> tuple[list[Path], dict, bool]:
     """Write what the recipe's ``make`` targets produce and the report; returns (paths, report, whether anything was written).
 
-    ``print``: the STL, 3MF, the embedded surface, the renders and report.html;
+    ``print``: the STL, 3MF, the embedded surface, the renders and report.html
+    (with ``support.supports: slicer`` the 3MF also carries the PrusaSlicer
+    settings validate chose, ``validate.info["handoff"]``);
     ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.targets`),
     named ``NAME-paper.pdf`` and so on; always report.json, last.
 
@@ -115,9 +117,13 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
 
     images = {k[len("png_"):]: bytes(v.tobytes()) for k, v in sorted(validate.arrays.items()) if k.startswith("png_")}
     label_names = final.info.get("label_names") or surface.label_names
+    handoff = validate.info.get("handoff") or {}  # support.supports: slicer: the 3MF switches the slicer's supports on
     files: list[tuple[str, bytes]] = [
         (f"{recipe.name}.stl", stl_bytes(final.vertices, final.faces)),
-        (f"{recipe.name}.3mf", threemf_bytes(final.vertices, final.faces, final.face_labels, list(label_names))),
+        (f"{recipe.name}.3mf", threemf_bytes(
+            final.vertices, final.faces, final.face_labels, list(label_names),
+            slicer_config=handoff.get("settings"), offset_mm=handoff.get("offset_mm"),
+        )),
         (
             "surface.ply",
             surface_ply_bytes(

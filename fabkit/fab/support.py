@@ -74,7 +74,9 @@ class StandOptions:
     Attributes
     ----------
     base : {"plate", "pedestal", "rim", "none"}
-    supports : {"auto", "none"}
+    supports : {"auto", "tree", "struts", "slicer", "none"}
+        "slicer" and "none" add no supports (the slicer's own are to be
+        switched on; "slicer" records that the 3MF does it)
     orient : "auto", "flat", "none" or (3,) Euler angles in degrees (see
         :func:`fabkit.fab.orient.rotation_from_euler_deg`); "auto" on a
         pedestal or a rim only chooses between up and upside down; "flat" lays the
@@ -465,8 +467,8 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         if progress is not None:
             progress.update(text, frac)
 
-    if options.supports not in ("auto", "struts", "tree", "none"):
-        raise ValueError(f"supports must be 'auto', 'struts', 'tree' or 'none', got {options.supports!r}")
+    if options.supports not in ("auto", "struts", "tree", "slicer", "none"):
+        raise ValueError(f"supports must be 'auto', 'struts', 'tree', 'slicer' or 'none', got {options.supports!r}")
     so = options.strut_options
     V0 = np.asarray(solid.vertices, np.float64)
     F = np.asarray(solid.faces, np.int64)
@@ -554,7 +556,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         **{k: solid.info[k] for k in ("scale_mm", "thickness_mm") if k in solid.info},
         "faces": int(len(Fout)),
         "vertices": int(len(Vout)),
-        "supports_kind": "tree" if tree is not None else ("struts" if struts else "none"),
+        "supports_kind": "tree" if tree is not None else ("struts" if struts else ("slicer" if options.supports == "slicer" else "none")),
         **volumes,
         "orientation": {"matrix": R.tolist(), "euler_deg": euler_deg_from_rotation(R)},
         "base": plan.info,

@@ -18,7 +18,10 @@ posts: 40 % under) and within 20 % of its filament:
 
 :func:`slice_with_prusaslicer` runs ``prusa-slicer --export-gcode`` in a
 temporary folder and reads the G-code's own ``estimated printing time`` and
-``filament used`` comments.
+``filament used`` comments, and counts the layers that print support
+material (``;TYPE:Support material`` comments). With ``support.supports:
+slicer`` it slices the hand-off itself: a 3MF carrying the settings that
+switch the slicer's supports on.
 """
 
 from __future__ import annotations
@@ -45,6 +48,9 @@ REGION_OVERHEAD_S = 0.3
 RESIN_LAYER_S = 8.0
 
 SLICER_TIMEOUT_S = 600
+
+#: PrusaSlicer's G-code comment before support extrusions (``... interface`` too).
+SUPPORT_TYPE = ";TYPE:Support material"
 
 
 def estimate_print(
@@ -118,9 +124,11 @@ def parse_gcode_figures(gcode: str) -> dict:
     Returns
     -------
     dict
-        ``time_s``, ``filament_mm``, ``filament_cm3``, ``filament_g`` (any missing key is absent).
+        ``time_s``, ``filament_mm``, ``filament_cm3``, ``filament_g`` (any
+        missing key is absent), and ``support_layers``: how many layers
+        (``;LAYER_CHANGE``) print support material or its interface.
     """
-    out: dict = {}
+    out: dict = {"support_layers": sum(SUPPORT_TYPE in layer for layer in gcode.split(";LAYER_CHANGE")[1:])}
     m = re.search(r"^; estimated printing time \(normal mode\) = (.+)$", gcode, re.M)
     if m:
         out["time_s"] = _parse_duration(m.group(1))
@@ -131,8 +139,13 @@ def parse_gcode_figures(gcode: str) -> dict:
     return out
 
 
-def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executable: str = "prusa-slicer") -> dict:
+def slice_with_prusaslicer(
+    pm: PrintMesh, printer: dict, material: dict, executable: str = "prusa-slicer", handoff: dict | None = None
+) -> dict:
     """Slice with PrusaSlicer in a temporary folder; its figures, or ``error``.
+
+    ``handoff``: PrusaSlicer settings (:func:`fabkit.io.slicer_config.handoff_settings`);
+    the model is then handed over as a 3MF carrying them (supports on), not as an STL.
 
     Returns
     -------
@@ -141,14 +154,19 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
         ``error`` (the slicer's last lines) when it refused.
     """
     from fabkit.io.stl import write_stl
+    from fabkit.io.threemf import write_threemf
 
     exe = shutil.which(executable)
     if exe is None:
         return {"ok": False, "error": f"{executable} is not on PATH"}
     with tempfile.TemporaryDirectory(prefix="fabkit-slice-") as tmp:
-        model = Path(tmp) / "model.stl"
         out = Path(tmp) / "out.gcode"
-        write_stl(model, pm.vertices, pm.faces)
+        if handoff is None:
+            model = Path(tmp) / "model.stl"
+            write_stl(model, pm.vertices, pm.faces)
+        else:
+            model = Path(tmp) / "model.3mf"
+            write_threemf(model, pm.vertices, pm.faces, slicer_config=handoff)
         bx, by, _ = printer["bed_mm"]
         cmd = [
             exe, "--export-gcode", "--output", str(out),
@@ -193,11 +211,17 @@ def check_material(pm: PrintMesh, printer: dict, material: dict, region_layers: 
     return Finding(make_entry("material", "pass", est["mass_g"], None, "g", msg, estimate=est))
 
 
-def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
-    """PrusaSlicer's own time and filament; fails when it refuses the model, warns when it runs out of time (FDM profiles only)."""
+def check_slicer(
+    pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None, handoff: dict | None = None
+) -> Finding:
+    """PrusaSlicer's own time and filament; fails when it refuses the model, warns when it runs out of time (FDM profiles only).
+
+    ``handoff``: the settings of ``support.supports: slicer``'s 3MF; PrusaSlicer
+    then slices that 3MF, its own supports on, and the figures include them.
+    """
     if printer["profile"] != "fdm":
         return not_checked("slicer", f"the PrusaSlicer comparison slices FDM prints; the profile is {printer['profile']!r}", "s")
-    res = slice_with_prusaslicer(pm, printer, material)
+    res = slice_with_prusaslicer(pm, printer, material, handoff=handoff)
     if res.get("timed_out"):
         # slow slicing (a large organic print on a small machine) says nothing against the print
         msg = f"PrusaSlicer did not finish within {SLICER_TIMEOUT_S} s, so it gives no estimate; the material check's estimate stands"
@@ -212,5 +236,7 @@ def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: in
         parts.append(f"{res['filament_mm'] / 1000:.2f} m filament")
     if "filament_g" in res:
         parts.append(f"{res['filament_g']:.1f} g")
+    if handoff is not None:
+        parts.append(f"its own supports on {res.get('support_layers', 0)} layers (the 3MF's settings)")
     msg = "PrusaSlicer: " + (", ".join(parts) if parts else "sliced (no figures in the G-code)")
     return Finding(make_entry("slicer", "pass", res.get("time_s"), None, "s", msg, slicer=res))

@@ -51,9 +51,24 @@ class CheckRun:
 #: Checks a slicer's own supports answer: with ``supports_in_slicer`` they warn instead of failing.
 SLICER_SUPPORTED = ("overhang", "islands")
 
+#: What those warnings add, by the recipe's ``support.supports`` ("handoff": "slicer" with the 3MF's settings).
+SLICER_NOTES = {
+    "handoff": "; the slicer adds supports here: the 3MF's PrusaSlicer settings switch them on "
+    "(support.supports is 'slicer'; the STL carries no settings, switch them on by hand there)",
+    "slicer": "; switch supports on in the slicer (support.supports is 'slicer'; "
+    "the 3MF carries PrusaSlicer settings for FDM printers only)",
+    "none": "; switch supports on in the slicer (support.supports is 'none')",
+}
+
 
 def run_checks(
-    pm: PrintMesh, printer: dict, material: dict, slicer: str = "none", progress=None, supports_in_slicer: bool = False
+    pm: PrintMesh,
+    printer: dict,
+    material: dict,
+    slicer: str = "none",
+    progress=None,
+    supports_in_slicer: bool | str = False,
+    handoff: dict | None = None,
 ) -> CheckRun:
     """Run every mesh check, then material (and the slicer when ``slicer`` is not ``"none"``).
 
@@ -67,10 +82,18 @@ def run_checks(
     slicer : str
         ``"none"`` or a key of :data:`SLICERS`.
     progress : fabkit.progress.Progress, optional
-    supports_in_slicer : bool
-        The print leaves supports to the slicer (the recipe's ``support.supports:
-        none``): overhangs and islands then warn, naming the slicer setting.
+    supports_in_slicer : bool or str
+        The print leaves supports to the slicer: overhangs and islands then
+        warn, naming the slicer setting. A str is the recipe's
+        ``support.supports`` (``"slicer"`` or ``"none"``); True is ``"none"``.
+    handoff : dict, optional
+        ``support.supports: slicer``: the PrusaSlicer settings the 3MF carries
+        (:func:`fabkit.io.slicer_config.handoff_settings`). The warnings say
+        the 3MF switches the slicer's supports on, and the slicer slices the
+        print as that 3MF, supports on.
     """
+    mode = supports_in_slicer if isinstance(supports_in_slicer, str) else "none"
+    note = SLICER_NOTES["handoff" if handoff is not None else mode]
     checks, marks = [], {}
     steps = list(MESH_CHECKS.items())
     for i, (name, fn) in enumerate(steps):
@@ -79,7 +102,7 @@ def run_checks(
         found = fn(pm, printer)
         if supports_in_slicer and name in SLICER_SUPPORTED and found.entry["status"] == "fail":
             found.entry["status"] = "warn"
-            found.entry["message"] += "; switch supports on in the slicer (support.supports is 'none')"
+            found.entry["message"] += note
         checks.append(found.entry)
         marks.update(found.marks)
     region_layers = marks.get("region_layers")
@@ -89,5 +112,5 @@ def run_checks(
             raise ValueError(f"unknown slicer {slicer!r}; expected 'none' or one of {sorted(SLICERS)}")
         if progress is not None:
             progress.update(f"slicing with {slicer}", fraction=len(steps) / (len(steps) + 1))
-        checks.append(SLICERS[slicer](pm, printer, material, region_layers).entry)
+        checks.append(SLICERS[slicer](pm, printer, material, region_layers, handoff=handoff).entry)
     return CheckRun(checks=checks, marks=marks)

@@ -50,11 +50,21 @@ def verdict(report: dict) -> str:
     head = "printable" if ok and not fails else "not printable: fails " + ", ".join(fails)
     if warns:
         head += f" ({len(warns)} warning{'s' if len(warns) > 1 else ''}: {', '.join(warns)})"
-    return "; ".join([head, *_support_phrase(report.get("support") or {}), *_slicer_phrase(report)])
+    return "; ".join([head, *_support_phrase(report.get("support") or {}, report), *_slicer_phrase(report)])
 
 
-def _support_phrase(support: dict) -> list[str]:
-    """What the supports cost: their share of the print's volume, their tips, those standing on the model."""
+def _support_phrase(support: dict, report: dict | None = None) -> list[str]:
+    """What the supports cost: their share of the print's volume, their tips, those standing on the model; or who adds them."""
+    if support.get("supports_kind") == "slicer":
+        handoff = ((report or {}).get("validate") or {}).get("handoff")
+        if handoff:
+            s = handoff["settings"]
+            return [
+                f"supports left to the slicer: the 3MF switches PrusaSlicer's on ({s['support_material_style']}, "
+                f"threshold {s['support_material_threshold']} deg from horizontal, layer {s['layer_height']} mm); "
+                "the STL carries no settings, switch them on by hand"
+            ]
+        return ["supports left to the slicer: switch them on there"]
     n = support.get("supports")
     if not n:
         return []
@@ -74,7 +84,8 @@ def _slicer_phrase(report: dict) -> list[str]:
 
     if sl.get("time_s") is not None:
         took = f", sliced in {sl['slice_s']:.0f} s" if sl.get("slice_s") is not None else ""
-        return [f"PrusaSlicer {fmt_duration(sl['time_s'])}{took}"]
+        own = " with its own supports" if (report.get("validate") or {}).get("handoff") else ""
+        return [f"PrusaSlicer {fmt_duration(sl['time_s'])}{own}{took}"]
     if sl.get("timed_out"):
         return [f"PrusaSlicer did not finish slicing ({sl.get('error', 'out of time')})"]
     return []

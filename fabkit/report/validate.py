@@ -41,7 +41,7 @@ RECIPE_HINTS: dict[str, list[tuple[str, str]]] = {
 _ALREADY = {
     "support.supports": lambda s: s.get("supports") not in (None, "none"),
     "support.orient": lambda s: s.get("orient") == "auto",
-    "support.spacing_mm": lambda s: s.get("supports") in (None, "none"),
+    "support.spacing_mm": lambda s: s.get("supports") in (None, "slicer", "none"),
     "support.base": lambda s: s.get("base") == "plate",
     "support.foot_diameter_mm": lambda s: s.get("base") != "pedestal",
 }
@@ -118,8 +118,10 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     params : dict
         The validate section (``printer``, ``material``, ``slicer``,
         ``renders``) plus ``support_reach_mm`` (how far a strut tip holds up
-        an overhang, mm; None without struts) and ``supports_in_slicer``
-        (overhangs and islands warn instead of failing).
+        an overhang, mm; None without struts), ``supports_in_slicer``
+        (overhangs and islands warn instead of failing) and
+        ``handoff_overhang_deg`` (``support.supports: slicer``: the overhang
+        limit, degrees from the vertical, of the hand-off's settings).
     inputs : dict of Artifact
         By stage name; ``support`` is required.
     progress : fabkit.progress.Progress, optional
@@ -130,7 +132,10 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
         ``info``: ``checks`` (list of check entries), ``ok`` (no check
         fails), ``printer`` (the resolved limits), ``material`` (the
         material's figures and fabkit's estimate), ``render_errors`` (pictures
-        that could not be made). ``arrays``: ``png_<name>`` uint8 PNG bytes.
+        that could not be made), and with ``support.supports: slicer`` on an
+        FDM printer ``handoff``: the PrusaSlicer ``settings`` the 3MF carries
+        (:func:`fabkit.io.slicer_config.handoff_settings`) and ``offset_mm``,
+        where the 3MF places the print (the bed's middle). ``arrays``: ``png_<name>`` uint8 PNG bytes.
     """
     from fabkit.mesh import Solid
     from fabkit.report.checks import run_checks
@@ -140,14 +145,25 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     p = dict(params)
     reach = p.pop("support_reach_mm", None)
     in_slicer = bool(p.pop("supports_in_slicer", False))
+    handoff_deg = p.pop("handoff_overhang_deg", None)
     settings = p.pop("support_settings", None)
     section = Section(**p)
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
     material = resolve_material(section.material, profile=section.printer.profile)
+    handoff = None
+    if handoff_deg is not None and printer["profile"] == "fdm":
+        from fabkit.io.slicer_config import handoff_settings
+
+        bx, by, _ = printer["bed_mm"]
+        handoff = {"settings": handoff_settings(printer, material, handoff_deg), "offset_mm": [bx / 2, by / 2, 0.0]}
     final = Solid.from_artifact(inputs["support"])
     pm = print_mesh(final)
     pm.anchor_reach_mm = float(reach) if reach else 0.0
-    run = run_checks(pm, printer, material, slicer=section.slicer, progress=progress, supports_in_slicer=in_slicer)
+    run = run_checks(
+        pm, printer, material, slicer=section.slicer, progress=progress,
+        supports_in_slicer="slicer" if handoff_deg is not None else in_slicer,
+        handoff=handoff["settings"] if handoff else None,
+    )
     checks = list(run.checks)
     surface = embed = res = None
     if "embed" in inputs:
@@ -173,6 +189,8 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     from fabkit.report.render import legend
 
     info = {"checks": checks, "ok": ok, "printer": printer, "material": mat_info}
+    if handoff is not None:
+        info["handoff"] = handoff
     info["print_legend"] = [name for name, _ in legend(run.marks, pm)]  # what the print views mark
     if errors:
         info["render_errors"] = errors

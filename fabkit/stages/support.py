@@ -6,8 +6,10 @@ section and turns it into the options.
 Supports default to ``auto``, tree supports (:mod:`fabkit.fab.trees`): the STL
 then carries its own thin-tipped branches, so the print stands whatever the
 slicer's settings. ``struts`` puts a straight strut under every support
-point instead; ``none`` leaves supports to the slicer (and switch them on
-there).
+point instead; ``slicer`` hands them to the slicer: the bare model, and a
+3MF whose PrusaSlicer settings switch the slicer's own supports on
+(:mod:`fabkit.io.slicer_config`); ``none`` leaves supports to the slicer
+too, with nothing switched on (switch them on there).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 12
+VERSION = 13
 
 
 class Section(SectionModel):
@@ -51,11 +53,13 @@ class Section(SectionModel):
     column_height_mm: float = Field(
         10.0, ge=0, le=500, description="pedestal: gap between the foot's top and the model's lowest point, mm"
     )
-    supports: Literal["auto", "tree", "struts", "none"] = Field(
+    supports: Literal["auto", "tree", "struts", "slicer", "none"] = Field(
         "auto",
         description="'auto' or 'tree': tree supports as part of the print, thin tips under overhangs and low points "
         "on branches that merge on their way down to a few trunks on the bed or the base; 'struts': a straight "
-        "strut under every support point; 'none': leave supports to the slicer",
+        "strut under every support point; 'slicer': the bare model, and a 3MF whose PrusaSlicer settings switch "
+        "the slicer's own supports on (organic, threshold 90 - overhang_deg from the horizontal, validate.printer's "
+        "layer height; the STL carries no settings); 'none': the bare model, supports left to the slicer",
     )
     overhang_deg: float = Field(
         45.0, ge=0, lt=90, description="faces leaning further than this from the vertical, facing down, need support, degrees"

@@ -16,7 +16,7 @@ from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.stages._section import SectionModel
 
-VERSION = 5
+VERSION = 6
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
@@ -54,12 +54,20 @@ class Section(SectionModel):
 
 
 def params(recipe) -> dict:
-    """The validate section, the strut reach the support stage planned with (mm), and whether supports are left to the slicer."""
+    """The validate section, the strut reach the support stage planned with (mm), and whether supports are left to the slicer.
+
+    ``supports_in_slicer``: the recipe's ``support.supports`` is ``slicer`` or
+    ``none``; ``handoff_overhang_deg``: with ``slicer``, the support section's
+    overhang limit (degrees from the vertical) that the hand-off 3MF's
+    settings carry, else None.
+    """
     out = recipe.validate.model_dump(mode="json")
     support = getattr(recipe, "support", None)
     reach = getattr(support, "spacing_mm", None) if support is not None else None
     out["support_reach_mm"] = float(reach) if reach is not None else None
-    out["supports_in_slicer"] = getattr(support, "supports", None) == "none"
+    supports = getattr(support, "supports", None)
+    out["supports_in_slicer"] = supports in ("slicer", "none")
+    out["handoff_overhang_deg"] = float(support.overhang_deg) if supports == "slicer" else None
     if support is not None:  # so that a hint never proposes what the recipe already says
         out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
     return out
