@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 13
+VERSION = 14
 
 
 class Section(SectionModel):
