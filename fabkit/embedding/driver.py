@@ -210,13 +210,20 @@ def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
 RISE_SLOPE = 0.1
 
 
-def _rising(mesh: IntrinsicMesh, edges: np.ndarray, rest: np.ndarray, weight: float) -> Rising | None:
-    """The :class:`Rising` term about the crease of :func:`_folded`: the geodesic through the centre along theta = 0."""
+def crease_distance(mesh: IntrinsicMesh) -> np.ndarray | None:
+    """(n,) intrinsic distance of every vertex from the crease of :func:`_folded` (the geodesic
+    through the centre along theta = 0); None where there is no such crease (quotients, spheres)."""
     curv = intrinsic.curvature_of(mesh.model)
     if mesh.period is not None or curv > 0:
         return None
     r, theta = intrinsic.log_map(mesh.uv, centre_uv(mesh), mesh.model)
-    d = np.arcsinh(np.sinh(r) * np.abs(np.sin(theta))) if curv < 0 else r * np.abs(np.sin(theta))
+    return np.arcsinh(np.sinh(r) * np.abs(np.sin(theta))) if curv < 0 else r * np.abs(np.sin(theta))
+
+
+def _rising(d: np.ndarray | None, edges: np.ndarray, rest: np.ndarray, weight: float) -> Rising | None:
+    """The :class:`Rising` term away from the crease, ``d`` the distance from it (:func:`crease_distance`)."""
+    if d is None:
+        return None
     a, b = edges[:, 0], edges[:, 1]
     far = d[b] >= d[a]
     i, j = np.where(far, a, b), np.where(far, b, a)
@@ -321,7 +328,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
             float(options.steep) / h**2,
             eps=0.05 * h**2,
         )
-    rising = _rising(mesh, edges, edge_rest, float(options.steep) / h**2) if steep is not None else None
+    crease = crease_distance(mesh) if steep is not None else None
+    rising = _rising(crease, edges, edge_rest, float(options.steep) / h**2) if steep is not None else None
 
     hinge = None
     if options.hinge > 0:
