@@ -4,13 +4,15 @@
     python benchmarks/gallery.py disk-r1 strip    # only these recipes
     python benchmarks/gallery.py --table-only     # rewrite the table from the last builds
 
-For each recipe: build it (the cache makes a rebuild cheap), slice the print
-with PrusaSlicer (``--set validate.slicer=prusaslicer``, which reruns only the
-validate stage), copy a small render of the print to docs/gallery/NAME.png
-and write one row of the table between the gallery markers in
-prints/README.md: faces, build time from an empty cache (the sum of the
-stages' own seconds, as the cache recorded them), print size, PrusaSlicer's
-print-time estimate and the verdict.
+For each recipe: build it (the cache makes a rebuild cheap), copy a small
+render of the print to docs/gallery/NAME.png and write one row of the table
+between the gallery markers in prints/README.md: faces, build time from an
+empty cache (the sum of the stages' own seconds, as the cache recorded them),
+print size, the verdict, and what PrusaSlicer makes of the print three ways,
+from the last run of ``python benchmarks/supports.py`` (benchmarks/supports.json):
+with fabkit's supports, bare, and bare with the slicer's own supports. A recipe
+that run has not measured is sliced by validate instead
+(``--set validate.slicer=prusaslicer``, which reruns only that stage).
 """
 
 from __future__ import annotations
@@ -63,7 +65,19 @@ def hours(seconds) -> str:
     return f"{m // 60} h {m % 60:02d} min" if m >= 60 else f"{m} min"
 
 
-def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
+SUPPORTS = ROOT / "benchmarks" / "supports.json"
+
+
+def _sliced(f: dict | None) -> str:
+    """One PrusaSlicer result of benchmarks/supports.json as a table cell."""
+    if not f:
+        return "not sliced"
+    if not f.get("ok"):
+        return str(f.get("error", "failed"))
+    return f"{hours(f['time_s'])}, {f['filament_mm'] / 1000:.1f} m"
+
+
+def row(name: str, prints: Path, seconds: dict[str, float], measured: dict | None = None) -> str:
     report = json.loads((prints / name / "report.json").read_text())
     checks = {c["name"]: c for c in report["checks"]}
     slicer = checks.get("slicer", {})
@@ -76,10 +90,14 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     verdict = "fail: " + ", ".join(fail) if fail else ("pass" + (f" (warn: {', '.join(warn)})" if warn else ""))
     total = sum(seconds.values())
     embed = seconds.get("embed", 0.0)
+    if measured:
+        sliced = " | ".join(_sliced(measured.get(v)) for v in ("fabkit", "bare", "slicer"))
+    else:
+        sliced = f"{_slicer_cell(slicer, timed_out)} | not sliced | not sliced"
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {_slicer_cell(slicer, timed_out)} | {verdict} |"
+        f"| {sliced} | {verdict} |"
     )
 
 
@@ -99,8 +117,9 @@ def write_table(rows: list[str], readme: Path, header: str) -> None:
             "",
             header,
             "",
-            "| print | recipe | surface faces | print faces | build (empty cache) | size | PrusaSlicer time | checks |",
-            "|---|---|---|---|---|---|---|---|",
+            "| print | recipe | surface faces | print faces | build (empty cache) | size "
+            "| PrusaSlicer: with fabkit's supports | bare | bare, slicer's supports | checks |",
+            "|---|---|---|---|---|---|---|---|---|---|",
             *rows,
             "",
             END,
@@ -130,10 +149,15 @@ def main(argv=None) -> int:
     if args.names:
         recipes = [r for r in recipes if r.stem in args.names]
     cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
+    measured = json.loads(SUPPORTS.read_text()).get("prints", {}) if SUPPORTS.exists() else {}
     if not args.table_only:
-        # the default build, then the prints that built sliced (only validate reruns)
+        # the default build, then the prints that built and supports.py has not measured sliced (only validate reruns)
         todo = recipes
         for overrides in ([], ["validate.slicer=prusaslicer"]):
+            if overrides:
+                todo = [r for r in todo if r.stem not in measured]
+            if not todo:
+                break
             print(f"== building {len(todo)} recipes{' with the slicer' if overrides else ''}, {args.jobs} at a time", flush=True)
             results = build_many([str(r) for r in todo], args.jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
             for r, result in zip(todo, results):
@@ -147,12 +171,21 @@ def main(argv=None) -> int:
         png = prints / r.stem / "print.png"
         if png.exists():
             thumbnail(png, ROOT / "docs" / "gallery" / f"{r.stem}.png")
-        line = row(r.stem, prints, stage_seconds(r, cache))
+        line = row(r.stem, prints, stage_seconds(r, cache), measured.get(r.stem))
         print(line, flush=True)
         rows.append(line)
     total = printing
     which = "" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)"
-    write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
+    sliced = ""
+    if measured:
+        saved = json.loads(SUPPORTS.read_text())
+        sliced = (
+            f" The three PrusaSlicer columns (estimated time, filament) are from `python benchmarks/supports.py`: "
+            f"PrusaSlicer {saved.get('prusaslicer', '?')} with its own default profile (0.3 mm layers), "
+            "the print with fabkit's supports, the same recipe with `support.supports: none`, and that bare print with "
+            "`--support-material --support-material-auto`."
+        )
+    write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.{sliced}")
     return 0
 
 
