@@ -182,6 +182,26 @@ def locked(prints: Path, name: str) -> Iterator[None]:
         os.close(fd)
 
 
+def is_busy(prints: Path, name: str) -> bool:
+    """Whether another build holds the lock of prints/NAME/ now (is publishing it)."""
+    path = lock_path(Path(prints), name)
+    if fcntl is None or not os.path.exists(path):
+        return False
+    try:
+        fd = os.open(path, os.O_RDWR)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)  # closing drops the probe's own shared lock
+    return False
+
+
 def has_leftovers(prints: Path, name: str) -> bool:
     """Whether a killed publish left its new or old folder beside prints/NAME/."""
     return os.path.lexists(new_folder(prints, name)) or os.path.lexists(old_folder(prints, name))

@@ -59,7 +59,9 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> 
     prints, name = folder.parent, folder.name
     keys = {stage: runner.plans[stage].key for stage in runner.order}
     why, report = verified if verified is not None else printfolder.verify(folder, keys, read="report.json")
-    if why is None and not printfolder.has_leftovers(prints, name):
+    # up to date, and nobody replacing it: a build publishing this print right now (another variant)
+    # is waited for, and what it leaves is checked again under the lock
+    if why is None and not printfolder.has_leftovers(prints, name) and not printfolder.is_busy(prints, name):
         return _up_to_date(folder, report)
     with printfolder.locked(prints, name):
         runner.notes.extend(printfolder.recover(prints, name))
