@@ -89,9 +89,10 @@ class EmbedOptions:
         ``steep_deg`` of vertical.
     steep_deg : float
         The overhang limit the walls keep to, degrees from vertical.
-    steep_band : float, hyperbolic units
-        Faces this close to the floor rest on the bed and are left alone (0: none is; a band
-        lets the surface crumple into it instead of standing up).
+    steep_band : float or None, hyperbolic units
+        Faces this close to the floor (centroid height) are left alone: the
+        crease's trough rests on the base there instead of folding tighter than
+        the wall allows. None: two edge lengths.
     """
 
     solver: str = "default"
@@ -123,7 +124,7 @@ class EmbedOptions:
     settle_window: int = 100
     steep: float = 0.0
     steep_deg: float = 40.0
-    steep_band: float = 0.0
+    steep_band: float | None = None
 
 
 def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
@@ -318,7 +319,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     if options.steep > 0:
         a, b, c = (mesh.faces[:, k] for k in range(3))
         sides = np.column_stack([pair_distance(b, c), pair_distance(c, a), pair_distance(a, b)])
-        band = float(options.steep_band)
+        band = float(options.steep_band) if options.steep_band is not None else 2.0 * h
         steep = Steepness(
             mesh.faces,
             face_areas(sides, mesh.curvature),

@@ -413,6 +413,53 @@ def _labels(mesh, model_id: int, model_labels: np.ndarray, base_id: int | None, 
     return labels
 
 
+#: Layer height the model is sliced at to find where layers start in mid air, mm (a typical FDM layer).
+ISLAND_LAYER_MM = 0.2
+
+
+def island_points(model, vertices: np.ndarray, points: np.ndarray, options: StrutOptions, ground=None) -> np.ndarray:
+    """Points on the model's underside where a slicer's layer would start in mid air and no support point is.
+
+    The underside's samples and its troughs' lowest vertices (:func:`support_points`)
+    hold almost every island; a sheet that leans out further than its own
+    width from one layer to the next starts one too, with no vertex lower than
+    its neighbours there. The model is sliced every :data:`ISLAND_LAYER_MM`
+    as the report's islands check slices it, and each island gets a point
+    (the lowest model vertex within a tip's width of its centre, in the layer
+    below) unless a support point is within a tip's width of it already.
+
+    Returns
+    -------
+    (k, 3) float64, mm
+    """
+    from scipy.spatial import cKDTree
+
+    from fabkit.report.check_layers import find_islands
+
+    lo, hi = np.asarray(model.bounding_box()[:3]), np.asarray(model.bounding_box()[3:])
+    islands, step, _ = find_islands(model, ISLAND_LAYER_MM, float(lo[2]), float(hi[2]))
+    if not islands:
+        return np.zeros((0, 3))
+    V = np.asarray(vertices, np.float64)
+    flat = cKDTree(V[:, :2])
+    taken = cKDTree(points) if len(points) else None
+    out = []
+    for isl in islands:
+        c = np.array([isl["x_mm"], isl["y_mm"]])
+        z = isl["z_mm"]
+        js = np.asarray(flat.query_ball_point(c, max(options.tip_mm, np.sqrt(isl["area_mm2"]))), dtype=np.int64)
+        js = js[(V[js, 2] >= z - step - 1e-9) & (V[js, 2] <= z + 1e-9)]
+        if not len(js):
+            continue
+        q = V[js[np.argmin(V[js, 2])]]
+        if ground is not None and bool(np.asarray(ground(q[None]))[0]):
+            continue
+        if taken is not None and taken.query_ball_point(q, options.tip_mm):
+            continue
+        out.append(q)
+    return np.array(out, dtype=np.float64).reshape(-1, 3)
+
+
 def unsupported_overhang_mm2(
     vertices: np.ndarray, faces: np.ndarray, overhang_deg: float, tips: np.ndarray, reach_mm: float
 ) -> float:
@@ -505,7 +552,8 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         say("finding support points")
         rest = None if options.base == "pedestal" else plan.lift_mm
         sp = support_points(V, F, so, rest, exclude=plan.contains)
-        tree = plan_trees(V, F, sp.points, model=model, ground=plan.contains, options=options.tree_options, progress=progress)
+        points = np.vstack([sp.points, island_points(model, V, sp.points, so, plan.contains)])
+        tree = plan_trees(V, F, points, model=model, ground=plan.contains, options=options.tree_options, progress=progress)
         say(f"tree supports: {len(tree.tips)} tips")
         struts = tree
         dropped = sp.dropped

@@ -318,7 +318,12 @@ def plan_trees(
                 return
             run = np.linalg.norm(near[:, :2] - p[:2], axis=1)
             within = run <= drop * np.tan(np.radians(o.angle_deg))
-            pool = np.flatnonzero(within) if within.any() else np.arange(len(near))
+            if not within.any():
+                # nothing within the lean: a stub out sideways would hang in mid air (its underside an
+                # island); nothing lies straight below either, so the branch goes on down to the bed
+                finish(i_node, p, r, False)
+                return
+            pool = np.flatnonzero(within)
             target = near[pool[np.argmin(np.hypot(run[pool], drop[pool]))]]
         u = target - p
         length = float(np.linalg.norm(u))

@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.stages._section import SectionModel
 
-VERSION = 14
+VERSION = 16
 
 
 class Section(SectionModel):
