@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from fabkit.runner import Runner
 
 #: The pictures the validate stage may render (``NAME.png``), fabkit's even when a variant has none.
-RENDER_NAMES = ("residual", "poincare", "print", "islands")
+RENDER_NAMES = ("residual", "poincare", "print", "islands", "colours")
 
 
 def outputs_for(name: str) -> list[str]:
@@ -114,10 +114,16 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
     from fabkit.io.threemf import threemf_bytes
 
     images = {k[len("png_"):]: bytes(v.tobytes()) for k, v in sorted(validate.arrays.items()) if k.startswith("png_")}
+    from fabkit.report.validate import model_regions
+
     label_names = final.info.get("label_names") or surface.label_names
+    regions = model_regions(runner.artifact("simplify"))  # base and supports print with extruder 1, unpainted
     files: list[tuple[str, bytes]] = [
         (f"{recipe.name}.stl", stl_bytes(final.vertices, final.faces)),
-        (f"{recipe.name}.3mf", threemf_bytes(final.vertices, final.faces, final.face_labels, list(label_names))),
+        (
+            f"{recipe.name}.3mf",
+            threemf_bytes(final.vertices, final.faces, final.face_labels, list(label_names), regions=regions, title=recipe.name),
+        ),
         (
             "surface.ply",
             surface_ply_bytes(
@@ -130,6 +136,20 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
     ]
     files += [(f"{name}.png", data) for name, data in images.items()]
     return files, report, images
+
+
+def _colour_regions(final: Solid, runner: "Runner") -> dict:
+    """``filaments`` the 3MF needs and ``colour_regions``, the painted regions' names in extruder order."""
+    from fabkit.io.threemf import region_extruders
+    from fabkit.report.validate import model_regions
+
+    names = list(final.info.get("label_names") or [])
+    n = max(len(names), int(final.face_labels.max(initial=-1)) + 1)
+    names += [f"region {i}" for i in range(len(names), n)]
+    extruder = region_extruders(final.face_labels, n, model_regions(runner.artifact("simplify")))
+    order = np.argsort(extruder, kind="stable")
+    painted = [names[i] for i in order if extruder[i]]
+    return {"filaments": max(1, len(painted)), "colour_regions": painted}
 
 
 def _plain(obj):
@@ -191,6 +211,7 @@ def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding,
             "extents_mm": [round(float(e), 3) for e in extents],
             "faces": int(len(final.faces)),
             "min_z_mm": float(final.vertices[:, 2].min()) if len(final.vertices) else None,
+            **_colour_regions(final, runner),
         },
         "validate": {k: v for k, v in validate_info.items() if k != "checks"},
         "checks": checks,

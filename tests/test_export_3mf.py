@@ -122,14 +122,16 @@ def test_one_label_is_not_painted(labelled):
 
 
 def test_paint_codes_of_many_extruders():
+    """The codes of extruders 1-15: the table Bambu Studio and OrcaSlicer write for painted filaments, PrusaSlicer's states."""
     from fabkit.io.threemf import _paint_code
 
-    assert [_paint_code(k) for k in (1, 2, 3, 4, 15)] == ["4", "8", "0C", "1C", "CC"]
+    table = ["4", "8", "0C", "1C", "2C", "3C", "4C", "5C", "6C", "7C", "8C", "9C", "AC", "BC", "CC"]
+    assert [_paint_code(k) for k in range(1, 16)] == table
 
 
-@slicer
-def test_supported_print_keeps_its_regions(tmp_path):
-    """The support stage's output (model regions, base, struts) as 3MF: one manifold part, four colours."""
+@pytest.fixture(scope="module")
+def supported():
+    """The support stage's output (model regions stem and cap, base, struts): labels 0, 1, 2, 3."""
     from fabkit.meshops import manifold as m3
 
     from fabkit.fab.support import StandOptions, stand
@@ -140,10 +142,52 @@ def test_supported_print_keeps_its_regions(tmp_path):
     V, F = m3.to_arrays(cap + stem, precision="float32")
     labels = (V[F].mean(axis=1)[:, 2] > 6.5).astype(np.int32)
     s = stand(Solid(V, F, labels, {"label_names": ["stem", "cap"]}), StandOptions(base="plate", orient="none"))
+    assert s.info["label_names"] == ["stem", "cap", "base", "supports"]
+    return s
+
+
+def _codes(model: str, attribute: str) -> list[str]:
+    """Each triangle's value of ``attribute`` ('' where it has none), in order."""
+    return [dict(re.findall(r'([\w:]+)="([^"]*)"', t)).get(attribute, "") for t in re.findall(r"<triangle [^>]*>", model)]
+
+
+def test_only_the_model_regions_are_painted(supported):
+    """Base and supports get no paint (extruder 1, as the first region); both slicers' attributes agree."""
+    s = supported
+    model = zipfile.ZipFile(io.BytesIO(threemf_bytes(s.vertices, s.faces, s.face_labels, s.info["label_names"], regions=[0, 1]))).read(
+        "3D/3dmodel.model"
+    ).decode("utf-8", "replace")
+    prusa, bambu = _codes(model, "slic3rpe:mmu_segmentation"), _codes(model, "paint_color")
+    assert prusa == bambu
+    counts = np.bincount(s.face_labels, minlength=4)
+    assert Counter(prusa) == {"4": counts[0], "8": counts[1], "": counts[2] + counts[3]}
+    assert [prusa[i] for i in np.flatnonzero(s.face_labels >= 2)] == [""] * (counts[2] + counts[3])
+    # the base and the supports show in the colour of the filament they print in, the first region's
+    cols = re.findall(r'<base name="[^"]*" displaycolor="(#[0-9A-F]{8})"/>', model)
+    assert cols == [PALETTE[0] + "FF", PALETTE[1] + "FF", PALETTE[0] + "FF", PALETTE[0] + "FF"]
+
+
+def test_extruders_count_the_regions_in_use():
+    from fabkit.io.threemf import region_extruders
+
+    labels = np.array([0, 0, 2, 3, 4, 5, 5])  # label 1 unused; 4, 5 are base and supports
+    np.testing.assert_array_equal(region_extruders(labels, 6, [0, 1, 2, 3]), [1, 0, 2, 3, 0, 0])
+    np.testing.assert_array_equal(region_extruders(labels, 6), [1, 0, 2, 3, 4, 5])
+    # one region in use (a plain disk with its base and supports): nothing painted, one filament
+    np.testing.assert_array_equal(region_extruders(np.array([0, 0, 1, 2]), 3, [0]), [0, 0, 0])
+    model = zipfile.ZipFile(io.BytesIO(threemf_bytes(np.eye(3), np.array([[0, 1, 2]] * 4), [0, 0, 1, 2], regions=[0]))).read(
+        "3D/3dmodel.model"
+    ).decode("utf-8", "replace")
+    assert "mmu_segmentation" not in model and "paint_color" not in model and "MmPaintingVersion" not in model
+
+
+@slicer
+def test_supported_print_keeps_its_regions(supported, tmp_path):
+    """PrusaSlicer reads the supported print as one manifold part, painted in the model's two regions only."""
+    s = supported
     names = s.info["label_names"]
-    assert names == ["stem", "cap", "base", "supports"]
     src, dst = tmp_path / "p.3mf", tmp_path / "rt.3mf"
-    src.write_bytes(threemf_bytes(s.vertices, s.faces, s.face_labels, names))
+    src.write_bytes(threemf_bytes(s.vertices, s.faces, s.face_labels, names, regions=[0, 1]))
     out = subprocess.run(["prusa-slicer", "--info", str(src)], capture_output=True, encoding="utf-8", errors="replace", timeout=120)
     info = dict(re.findall(r"^(\w+) = +(.*)$", out.stdout, flags=re.M))
     assert info["manifold"] == "yes" and int(info["number_of_parts"]) == 1
@@ -153,7 +197,23 @@ def test_supported_print_keeps_its_regions(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     painted = Counter(re.findall(r'mmu_segmentation="([0-9A-F]+)"', zipfile.ZipFile(dst).read("3D/3dmodel.model").decode("utf-8", "replace")))
     counts = np.bincount(s.face_labels, minlength=4)
-    assert painted == {"4": counts[0], "8": counts[1], "0C": counts[2], "1C": counts[3]}
+    assert painted == {"4": counts[0], "8": counts[1]}
+
+
+@pytest.mark.slow
+@slicer
+def test_painted_print_uses_one_extruder_per_region(supported, tmp_path):
+    """Sliced on three extruders, the two-region print with base and supports changes between two tools only."""
+    s = supported
+    src, gcode = tmp_path / "p.3mf", tmp_path / "p.gcode"
+    src.write_bytes(threemf_bytes(s.vertices, s.faces, s.face_labels, s.info["label_names"], regions=[0, 1]))
+    out = subprocess.run(
+        ["prusa-slicer", "--export-gcode", "--nozzle-diameter", "0.4,0.4,0.4", "--output", str(gcode), str(src)],
+        capture_output=True, encoding="utf-8", errors="replace", timeout=600,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    tools = set(re.findall(r"^T(\d+)", gcode.read_text(errors="replace"), flags=re.M))
+    assert tools == {"0", "1"}
 
 
 @slicer

@@ -2,9 +2,11 @@
 
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -48,6 +50,12 @@ def test_first_build_runs_every_stage_and_writes_the_outputs(built):
         assert key in report["embed"]
     assert report["print"]["scale_mm"] > 0
     assert report["print"]["thickness_mm"] == 1.6
+    # the 3MF paints the model's two regions with a filament each, not the base and the supports
+    assert report["print"]["colour_regions"] == ["tractricoid (y>=1)", "past the rim (y<1)"]
+    assert report["print"]["filaments"] == 2
+    model = zipfile.ZipFile(out / "tiny.3mf").read("3D/3dmodel.model").decode("utf-8", "replace")
+    assert set(re.findall(r'paint_color="(\w+)"', model)) == {"4", "8"}
+    assert set(re.findall(r'mmu_segmentation="(\w+)"', model)) == {"4", "8"}
     assert isinstance(report["checks"], list) and report["checks"]
     assert {"name", "status", "value", "limit", "unit", "message"} <= set(report["checks"][0])
     assert report["ok"] == all(c["status"] != "fail" for c in report["checks"])

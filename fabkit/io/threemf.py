@@ -13,10 +13,25 @@ surface), so splitting the regions into separate objects would hand the
 slicer open, non-manifold parts; one object keeps the solid a slicer accepts
 without repair.
 
-For multi-material printing, the triangles also carry PrusaSlicer's
-``slic3rpe:mmu_segmentation`` attribute (read by PrusaSlicer and its forks):
-region ``k`` of the labels in use is painted with extruder ``k + 1``. It is
-written only when 2 to 15 labels are in use.
+For multi-material printing, the triangles of the labelled regions that
+mean something (rings of a disk, tiles of a tiling: ``regions``) are painted
+with one extruder each, region ``k`` of those in use with extruder ``k + 1``,
+in the two per-triangle attributes slicers read:
+
+* ``slic3rpe:mmu_segmentation``, read by PrusaSlicer (and its forks);
+* ``paint_color``, read by Bambu Studio and OrcaSlicer (their 3MF reader's
+  ``MMU_SEGMENTATION_ATTR``).
+
+Both hold the same TriangleSelector code of a whole triangle in one state
+(extruder 1 ``4``, 2 ``8``, 3 ``0C``, 4 ``1C``, ... 15 ``CC``: the table the
+slicers themselves use). Faces of any other label (the base and the supports
+the support stage adds) are not painted: they print with the object's
+extruder, extruder 1, as the first region does, so a print needs as many
+filaments as it has regions in use. Painting is written only when 2 to 15
+regions are in use; with one region (or none) the file holds no painting and
+a slicer prints it with one filament. Cura reads neither attribute: it shows
+the print as one object in one colour. The ``<basematerials>`` colours say
+the same: base and supports carry the first region's colour.
 
 The bytes are deterministic: fixed entry order, fixed timestamps (1980-01-01),
 fixed permissions, numbers formatted the same way every time.
@@ -82,10 +97,56 @@ def _hex_color(c) -> str:
 
 
 def _paint_code(extruder: int) -> str:
-    """PrusaSlicer's TriangleSelector code of a whole triangle painted with ``extruder`` (1-15)."""
+    """The TriangleSelector code of a whole triangle painted with ``extruder`` (1-15)."""
     if extruder < 3:
         return "%X" % (extruder << 2)
     return "%X" % (extruder - 3) + "C"
+
+
+def region_extruders(face_labels: np.ndarray, n_labels: int, regions: Sequence[int] | None = None) -> np.ndarray:
+    """The extruder each label prints with.
+
+    Parameters
+    ----------
+    face_labels : (m,) int
+        Label of each face.
+    n_labels : int
+        Number of label values.
+    regions : sequence of int, optional
+        The labels that are regions of their own (the model's rings or
+        tiles); default every label. Others (base, supports) print with
+        extruder 1.
+
+    Returns
+    -------
+    (n_labels,) int64
+        Extruder of each label, 1-based: the ``k``-th region in use (in label
+        order) gets ``k + 1``; 0 for a label that is not painted (it prints
+        with the object's extruder, 1). All 0 when fewer than 2 or more than
+        :data:`MAX_PAINT_EXTRUDERS` regions are in use.
+    """
+    labels = np.asarray(face_labels, np.int64).reshape(-1)
+    out = np.zeros(n_labels, np.int64)
+    wanted = np.arange(n_labels) if regions is None else np.asarray(sorted(set(int(r) for r in regions)), np.int64)
+    used = np.intersect1d(np.unique(labels), wanted)
+    if 2 <= len(used) <= MAX_PAINT_EXTRUDERS:
+        out[used] = np.arange(1, len(used) + 1)
+    return out
+
+
+def label_colours(face_labels: np.ndarray, n_labels: int, regions: Sequence[int] | None = None) -> list[str]:
+    """The default colour of each label, ``'#RRGGBBAA'``: :data:`PALETTE` by label.
+
+    With ``regions`` given, the labels that are not regions (base, supports)
+    take the colour of the first region in use, whose filament they print in.
+    """
+    cols = [PALETTE[i % len(PALETTE)] + "FF" for i in range(n_labels)]
+    if regions is not None:
+        own = {int(r) for r in regions}
+        in_use = sorted(own & {int(x) for x in np.unique(np.asarray(face_labels, np.int64))})
+        if in_use:
+            cols = [c if i in own else cols[in_use[0]] for i, c in enumerate(cols)]
+    return cols
 
 
 def _zip(entries: Sequence[tuple[str, bytes]]) -> bytes:
@@ -107,6 +168,7 @@ def model_xml(
     label_names: Sequence[str] | None = None,
     colors: Sequence | None = None,
     title: str = "fabkit print",
+    regions: Sequence[int] | None = None,
 ) -> str:
     """The text of ``3D/3dmodel.model``; see :func:`threemf_bytes`."""
     V = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
@@ -121,19 +183,18 @@ def model_xml(
     n_labels = max(int(labels.max(initial=0)) + 1, len(label_names or ()))
     names = list(label_names or ()) + [f"region {i}" for i in range(len(label_names or ()), n_labels)]
     if colors is None:
-        cols = [PALETTE[i % len(PALETTE)] + "FF" for i in range(n_labels)]
+        cols = label_colours(labels, n_labels, regions)
     else:
         if len(colors) < n_labels:
             raise ValueError(f"{len(colors)} colours for {n_labels} labels")
         cols = [_hex_color(c) for c in colors[:n_labels]]
 
-    used = np.unique(labels)
-    paint = 2 <= len(used) <= MAX_PAINT_EXTRUDERS
+    extruder = region_extruders(labels, n_labels, regions)
+    paint = bool(extruder.any())
     codes = np.full(n_labels, "", dtype=object)
-    if paint:
-        for rank, lab in enumerate(used):
-            codes[lab] = _paint_code(rank + 1)
-
+    for lab in np.flatnonzero(extruder):
+        code = _paint_code(int(extruder[lab]))
+        codes[lab] = f' slic3rpe:mmu_segmentation="{code}" paint_color="{code}"'
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>\n',
         f'<model unit="millimeter" xml:lang="en-US" xmlns="{CORE_NS}" xmlns:slic3rpe="{SLIC3RPE_NS}">\n',
@@ -149,16 +210,10 @@ def model_xml(
     out.append(f'<object id="2" type="model" name={quoteattr(title)} pid="1" pindex="{majority}">\n<mesh>\n<vertices>\n')
     out += [f'<vertex x="{x:.9g}" y="{y:.9g}" z="{z:.9g}"/>\n' for x, y, z in V.tolist()]
     out.append("</vertices>\n<triangles>\n")
-    if paint:
-        out += [
-            f'<triangle v1="{a}" v2="{b}" v3="{c}" pid="1" p1="{lab}" slic3rpe:mmu_segmentation="{codes[lab]}"/>\n'
-            for (a, b, c), lab in zip(F.tolist(), labels.tolist())
-        ]
-    else:
-        out += [
-            f'<triangle v1="{a}" v2="{b}" v3="{c}" pid="1" p1="{lab}"/>\n'
-            for (a, b, c), lab in zip(F.tolist(), labels.tolist())
-        ]
+    out += [
+        f'<triangle v1="{a}" v2="{b}" v3="{c}" pid="1" p1="{lab}"{codes[lab]}/>\n'
+        for (a, b, c), lab in zip(F.tolist(), labels.tolist())
+    ]
     out.append('</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid="2"/>\n</build>\n</model>\n')
     return "".join(out)
 
@@ -170,6 +225,7 @@ def threemf_bytes(
     label_names: Sequence[str] | None = None,
     colors: Sequence | None = None,
     title: str = "fabkit print",
+    regions: Sequence[int] | None = None,
 ) -> bytes:
     """Encode a closed mesh with labelled regions as a 3MF package.
 
@@ -186,13 +242,18 @@ def threemf_bytes(
         in [0, 1]; default :data:`PALETTE`.
     title : str
         The object's name and the file's Title metadata.
+    regions : sequence of int, optional
+        The labels painted with an extruder each (see
+        :func:`region_extruders`); default every label. The other labels'
+        faces are not painted and, with the default colours, take the first
+        region's colour.
 
     Returns
     -------
     bytes
         The zip package; the same input gives the same bytes.
     """
-    xml = model_xml(vertices, faces, face_labels, label_names, colors, title)
+    xml = model_xml(vertices, faces, face_labels, label_names, colors, title, regions)
     return _zip(
         [
             ("[Content_Types].xml", _CONTENT_TYPES.encode()),

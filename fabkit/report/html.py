@@ -34,6 +34,7 @@ CAPTIONS = {
     "poincare": "The same mesh in the Poincaré disk (or its model), edges coloured the same way.",
     "print": "The print from three sides: overhangs red, thin walls orange, crossings purple, island starts magenta.",
     "islands": "Where each island starts: the layer and its height.",
+    "colours": "The print in the colours of its regions, as the 3MF paints them for a multi-material printer: one extruder per region; the base and the supports print with extruder 1.",
 }
 
 _CSS = """

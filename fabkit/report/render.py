@@ -7,7 +7,10 @@
   drawn in their model coordinates), edges coloured the same way;
 * :func:`render_print_views`: the final print from above, the front and
   below, with overhangs, thin walls, crossings and islands marked, and a
-  picture of the layers where islands start.
+  picture of the layers where islands start;
+* :func:`render_colours`: the print coloured by the region each face prints
+  in, as the 3MF paints it for a multi-material printer, with the extruders
+  named.
 
 Each returns PNG bytes (or a dict of them); :func:`png_arrays` and
 :func:`images_from_arrays` carry them in and out of an artifact's arrays as
@@ -351,6 +354,52 @@ def render_islands(pm, islands: list[dict], printer: dict | None = None, size=SI
     pl.add_text(f"{len(islands)} islands: where each starts{layer}", font_size=10, color="black")
     pl.view_isometric()
     pl.reset_camera()
+    return _shot(pl)
+
+
+def render_colours(pm, face_labels: np.ndarray, label_names: list[str], extruder: np.ndarray, colours: list[str], size=(1200, 600)) -> bytes:
+    """The print from above and from the front, each face in its region's colour, the extruders named.
+
+    Parameters
+    ----------
+    pm : fabkit.report.meshdata.PrintMesh, mm
+    face_labels : (m,) int
+        Label of each face.
+    label_names : list of str
+        Name of each label.
+    extruder : (n_labels,) int
+        Extruder of each label, 0 for one that is not painted (it prints with
+        extruder 1), as :func:`fabkit.io.threemf.region_extruders` gives it.
+    colours : list of str
+        ``'#RRGGBB[AA]'`` of each label, as the 3MF carries them.
+    """
+    pv = _pv()
+    labels = np.asarray(face_labels, np.int64)
+    rgb_of = np.array([[int(c[i : i + 2], 16) for i in (1, 3, 5)] for c in colours], dtype=np.uint8).reshape(-1, 3)
+    mesh = _polydata(pm.vertices, pm.faces)
+    mesh.cell_data["rgb"] = rgb_of[labels]
+    lo, hi = pm.bounds
+    centre = 0.5 * (lo + hi)
+    dist = 2.5 * float(np.linalg.norm(hi - lo)) + 1.0
+    pl = pv.Plotter(off_screen=True, window_size=list(size), shape=(1, 2), border=False)
+    by_extruder: dict[int, tuple[tuple, list[str]]] = {}  # extruder -> (colour, names)
+    for lab in np.unique(labels):
+        ext = int(extruder[lab]) or 1
+        colour, names = by_extruder.setdefault(ext, (tuple(rgb_of[lab] / 255.0), []))
+        if extruder[lab]:  # the region itself gives the line its colour
+            by_extruder[ext] = (tuple(rgb_of[lab] / 255.0), names)
+        names.append(label_names[lab] if lab < len(label_names) else f"region {lab}")
+    for i, (label, direction) in enumerate((("from above", (1.0, -1.0, 0.8)), ("front (-y)", (0.0, -1.0, 0.0)))):
+        pl.subplot(0, i)
+        pl.set_background("white")
+        pl.add_mesh(mesh, scalars="rgb", rgb=True, ambient=0.35)
+        d = np.asarray(direction, dtype=np.float64)
+        pl.camera_position = [tuple(centre + dist * d / np.linalg.norm(d)), tuple(centre), (0.0, 0.0, 1.0)]
+        pl.add_text(label, font_size=9, color="black")
+        if i == 0:
+            for k, (ext, (colour, names)) in enumerate(sorted(by_extruder.items(), reverse=True)):
+                pl.add_text(f"- extruder {ext}: {', '.join(names)}", position=(10, 10 + 20 * k), font_size=10, color=colour)
+        pl.reset_camera()
     return _shot(pl)
 
 

@@ -61,6 +61,20 @@ def print_mesh(solid) -> "PrintMesh":
     return PrintMesh(solid.vertices, solid.faces, name="print", anchors=anchors, strut_faces=strut_faces)
 
 
+def model_regions(upstream: Artifact) -> list[int]:
+    """The labels of the model itself (rings, tiles, ...) in the support stage's print.
+
+    The support stage keeps the labels of the solid it is handed (``upstream``,
+    the simplify stage's artifact) and appends its own after them (``base``,
+    ``supports``), so the model's are the first ones, whatever their names
+    (the geodesics' comb has a band named ``base`` of its own).
+    """
+    names = list(upstream.info.get("label_names") or [])
+    labels = upstream.arrays.get("face_labels")
+    top = int(np.max(labels)) + 1 if labels is not None and len(labels) else 0
+    return list(range(max(len(names), top)))
+
+
 def _fidelity(inputs: dict[str, Artifact]):
     from fabkit.mesh import EDGE, Embedding, IntrinsicMesh
     from fabkit.report.check_fidelity import check_fidelity, edge_residuals
@@ -129,7 +143,8 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     arrays: dict[str, np.ndarray] = {}
     errors: dict[str, str] = {}
     if section.renders:
-        images = render_all(pm, run.marks, printer, surface, embed, res, errors, progress)
+        painted = _painting(final, inputs.get("simplify"))
+        images = render_all(pm, run.marks, printer, surface, embed, res, errors, progress, painted)
         from fabkit.report.render import png_arrays
 
         arrays = png_arrays(images)
@@ -139,8 +154,27 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     return Artifact(arrays=arrays, info=info)
 
 
-def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, progress=None) -> dict[str, bytes]:
-    """Every picture that can be made; a picture that fails is named in ``errors`` with its reason."""
+def _painting(final, upstream: Artifact | None) -> dict | None:
+    """How the 3MF paints the print (labels, names, extruder and colour per label), or None when it is not painted."""
+    from fabkit.io.threemf import label_colours, region_extruders
+
+    labels = np.asarray(final.face_labels, np.int64)
+    names = list(final.info.get("label_names") or [])
+    n = max(len(names), int(labels.max(initial=-1)) + 1)
+    regions = model_regions(upstream) if upstream is not None else None
+    extruder = region_extruders(labels, n, regions)
+    if not extruder.any():
+        return None
+    names += [f"region {i}" for i in range(len(names), n)]
+    return {"face_labels": labels, "label_names": names, "extruder": extruder, "colours": label_colours(labels, n, regions)}
+
+
+def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, progress=None, painted: dict | None = None) -> dict[str, bytes]:
+    """Every picture that can be made; a picture that fails is named in ``errors`` with its reason.
+
+    ``painted`` (from :func:`_painting`) adds ``colours``: the print in the
+    colours of its regions, as the 3MF paints them.
+    """
     from fabkit.mesh import EDGE
     from fabkit.report import render
 
@@ -153,6 +187,8 @@ def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, 
         jobs.append(("residual", lambda: {"residual": render.render_residual(embed.positions, surface.faces, edges, edge_residual)}))
         jobs.append(("poincare", lambda: {"poincare": render.render_model(surface.uv, surface.model, edges, edge_residual)}))
     jobs.append(("print", lambda: render.render_print_views(pm, marks, printer)))
+    if painted is not None:
+        jobs.append(("colours", lambda: {"colours": render.render_colours(pm, **painted)}))
     for name, job in jobs:
         if progress is not None:
             progress.update(f"render {name}")
