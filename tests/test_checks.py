@@ -327,3 +327,41 @@ def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeyp
         entry = cm.check_slicer(PrintMesh(v, f), FDM, PLA).entry
         assert entry["status"] == status, entry["message"]
     assert "no way" in entry["message"]
+
+
+def _disk_on_a_nub():
+    """A flat disk, radius 20 mm, 1.6 mm thick, 2 mm above the bed on a nub of 0.7 mm radius (1.5 mm^2) at x = 8 mm."""
+    from fabkit.meshops import manifold as m3
+
+    disk = m3.cylinder(1.6, 20.0, 20.0, 64).translate((0.0, 0.0, 2.0))
+    nub = m3.cylinder(2.1, 0.7, 0.7, 16).translate((8.0, 0.0, 0.0))
+    return m3.to_arrays(disk + nub)
+
+
+def test_a_bare_disk_on_a_tiny_contact_stands_on_the_slicers_supports():
+    """Alone it tips (the centre of mass lies about 7.3 mm off the nub); on the slicer's supports under its flat underside it stands."""
+    v, f = _disk_on_a_nub()
+    pm = PrintMesh(v, f)
+    alone = check_stability(pm, FDM).entry
+    assert alone["status"] == "fail"
+    np.testing.assert_allclose(alone["contact_area_mm2"], polygon_area(0.7, 16), rtol=1e-6)
+    assert -8.0 < alone["value"] < -7.0  # the centre of mass is about 7.3 mm off the nub
+    held = check_stability(pm, FDM, slicer_supports=True).entry
+    assert held["status"] == "pass", held["message"]
+    # the supports stand under the whole underside: the margin is the 64-gon's inradius, less the nub's pull (0.01 mm)
+    np.testing.assert_allclose(held["value"], 20.0 * np.cos(np.pi / 64), atol=0.05)
+    np.testing.assert_allclose(held["slicer_support_shadow_mm2"], polygon_area(20.0, 64) - polygon_area(0.7, 16), rtol=0.01)
+    assert "slicer's supports" in held["message"] and "switch supports on" in held["message"]
+    # the recipe's support.supports: none reaches the check through run_checks
+    run = run_checks(pm, FDM, PLA, supports_in_slicer=True)
+    assert {c["name"]: c for c in run.checks}["stability"]["status"] == "pass"
+
+
+def test_slicer_supports_do_not_hold_up_a_leaning_tower():
+    """A sheared tower has no overhang for a slicer to support: it still tips over."""
+    v, f = S.box((10.0, 10.0, 40.0))
+    v = v.copy()
+    v[:, 0] += 0.5 * v[:, 2]
+    found = check_stability(PrintMesh(v, f), FDM, slicer_supports=True).entry
+    assert found["status"] == "fail"
+    np.testing.assert_allclose(found["value"], -5.0, atol=1e-9)

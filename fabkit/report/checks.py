@@ -51,6 +51,9 @@ class CheckRun:
 #: Checks a slicer's own supports answer: with ``supports_in_slicer`` they warn instead of failing.
 SLICER_SUPPORTED = ("overhang", "islands")
 
+#: Checks that, with ``supports_in_slicer``, count what the slicer's supports stand on (``slicer_supports=True``).
+SLICER_STANDS = ("stability",)
+
 
 def run_checks(
     pm: PrintMesh, printer: dict, material: dict, slicer: str = "none", progress=None, supports_in_slicer: bool = False
@@ -69,14 +72,15 @@ def run_checks(
     progress : fabkit.progress.Progress, optional
     supports_in_slicer : bool
         The print leaves supports to the slicer (the recipe's ``support.supports:
-        none``): overhangs and islands then warn, naming the slicer setting.
+        none``): overhangs and islands then warn, naming the slicer setting,
+        and stability counts the footprint of the slicer's supports.
     """
     checks, marks = [], {}
     steps = list(MESH_CHECKS.items())
     for i, (name, fn) in enumerate(steps):
         if progress is not None:
             progress.update(f"check {name}", fraction=i / (len(steps) + 1))
-        found = fn(pm, printer)
+        found = fn(pm, printer, slicer_supports=True) if supports_in_slicer and name in SLICER_STANDS else fn(pm, printer)
         if supports_in_slicer and name in SLICER_SUPPORTED and found.entry["status"] == "fail":
             found.entry["status"] = "warn"
             found.entry["message"] += "; switch supports on in the slicer (support.supports is 'none')"
