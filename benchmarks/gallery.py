@@ -5,12 +5,15 @@
     python benchmarks/gallery.py --table-only     # rewrite the table from the last builds
 
 For each recipe: build it (the cache makes a rebuild cheap), slice the print
-with PrusaSlicer (``--set validate.slicer=prusaslicer``, which reruns only the
-validate stage), copy a small render of the print to docs/gallery/NAME.png
+with PrusaSlicer as ``benchmarks/estimate.py`` does (validate's own slicing,
+its default settings at the printer's 0.2 mm layers, up to ``--timeout``
+seconds; kept in its cache with the STL's sha256, so an unchanged print is
+not sliced again), copy a small render of the print to docs/gallery/NAME.png
 and write one row of the table between the gallery markers in
 prints/README.md: faces, build time from an empty cache (the sum of the
-stages' own seconds, as the cache recorded them), print size, PrusaSlicer's
-print-time estimate and the verdict.
+stages' own seconds, as the cache recorded them), print size, fabkit's
+print-time estimate and PrusaSlicer's, both for 0.2 mm layers, and the
+verdict of the checks.
 """
 
 from __future__ import annotations
@@ -68,27 +71,34 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     checks = {c["name"]: c for c in report["checks"]}
     slicer = checks.get("slicer", {})
     ext = report["print"]["extents_mm"]
-    # a slicer that ran out of time says nothing about the print: it is reported as such, not as a failed check
-    timed_out = "longer than" in str(slicer.get("slicer", {}).get("error", ""))
-    checks_run = [c for c in report["checks"] if not (c["name"] == "slicer" and timed_out)]
-    warn = [c["name"] for c in checks_run if c["status"] == "warn"]
-    fail = [c["name"] for c in checks_run if c["status"] == "fail"]
+    warn = [c["name"] for c in report["checks"] if c["status"] == "warn"]
+    fail = [c["name"] for c in report["checks"] if c["status"] == "fail"]
     verdict = "fail: " + ", ".join(fail) if fail else ("pass" + (f" (warn: {', '.join(warn)})" if warn else ""))
     total = sum(seconds.values())
     embed = seconds.get("embed", 0.0)
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {_slicer_cell(slicer, timed_out)} | {verdict} |"
+        f"| {hours((checks.get('material') or {}).get('estimate', {}).get('time_s'))} | {_slicer_cell(name, prints, slicer)} | {verdict} |"
     )
 
 
-def _slicer_cell(slicer: dict, timed_out: bool) -> str:
-    if not slicer or slicer.get("status") == "not checked":
-        return "not sliced"
-    if timed_out:
-        return "did not finish in " + slicer["slicer"]["error"].split("longer than ")[-1]
-    return hours(slicer.get("value"))
+def _slicer_cell(name: str, prints: Path, slicer: dict) -> str:
+    """PrusaSlicer's time for this STL: benchmarks/estimate.py's slicing, else the report's slicer check."""
+    import hashlib
+
+    cache = ROOT / ".fabkit-cache" / "estimate" / f"{name}.json"
+    stl = prints / name / f"{name}.stl"
+    if cache.exists() and stl.exists():
+        kept = json.loads(cache.read_text())
+        if kept.get("sha256") == hashlib.sha256(stl.read_bytes()).hexdigest():
+            if kept.get("ok") and kept.get("time_s") is not None:
+                return hours(kept["time_s"])
+            if kept.get("timed_out"):
+                return f"did not finish in {kept['timeout_s']:.0f} s"
+    if slicer.get("status") in ("pass", "warn") and slicer.get("value") is not None:
+        return hours(slicer["value"])
+    return "not sliced"
 
 
 def write_table(rows: list[str], readme: Path, header: str) -> None:
@@ -99,8 +109,8 @@ def write_table(rows: list[str], readme: Path, header: str) -> None:
             "",
             header,
             "",
-            "| print | recipe | surface faces | print faces | build (empty cache) | size | PrusaSlicer time | checks |",
-            "|---|---|---|---|---|---|---|---|",
+            "| print | recipe | surface faces | print faces | build (empty cache) | size | fabkit's time estimate (0.2 mm layers) | PrusaSlicer's (0.2 mm layers) | checks |",
+            "|---|---|---|---|---|---|---|---|---|",
             *rows,
             "",
             END,
@@ -118,6 +128,7 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="recipe names (default: every recipe in recipes/)")
     ap.add_argument("--table-only", action="store_true", help="do not build; tabulate the last builds")
     ap.add_argument("-j", "--jobs", type=int, default=2, help="recipes built at once (default 2)")
+    ap.add_argument("--timeout", type=float, default=1800.0, help="seconds PrusaSlicer may take per print (default 1800)")
     args = ap.parse_args(argv)
 
     from fabkit.runner import build_many
@@ -131,14 +142,16 @@ def main(argv=None) -> int:
         recipes = [r for r in recipes if r.stem in args.names]
     cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
     if not args.table_only:
-        # the default build, then the prints that built sliced (only validate reruns)
-        todo = recipes
-        for overrides in ([], ["validate.slicer=prusaslicer"]):
-            print(f"== building {len(todo)} recipes{' with the slicer' if overrides else ''}, {args.jobs} at a time", flush=True)
-            results = build_many([str(r) for r in todo], args.jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
-            for r, result in zip(todo, results):
-                print(f"{r.stem}: {'ok' if result.ok else 'FAILED: ' + str(result.error)}", flush=True)
-            todo = [r for r, result in zip(todo, results) if result.ok]
+        print(f"== building {len(recipes)} recipes, {args.jobs} at a time", flush=True)
+        results = build_many([str(r) for r in recipes], args.jobs, cache_dir=cache, prints_dir=prints)
+        for r, result in zip(recipes, results):
+            print(f"{r.stem}: {'ok' if result.ok else 'FAILED: ' + str(result.error)}", flush=True)
+        from estimate import slice_gallery_print
+
+        for r in recipes:
+            if (prints / r.stem / f"{r.stem}.stl").exists():
+                res = slice_gallery_print(r.stem, args.timeout)
+                print(f"{r.stem}: PrusaSlicer {hours(res.get('time_s')) if res.get('ok') else res.get('error')}", flush=True)
     rows = []
     for r in recipes:
         if not (prints / r.stem / "report.json").exists():

@@ -169,12 +169,12 @@ def test_degenerate_faces_and_edges_are_counted():
 
 
 def test_material_mass_follows_density():
-    v, f = S.box((30.0, 30.0, 2.0))  # thin slab: all shell, so the printed volume is the solid volume
+    v, f = S.box((30.0, 30.0, 1.2))  # 6 layers: 3 bottom and 3 top, all solid, so the printed volume is the solid volume
     run = run_checks(PrintMesh(v, f), FDM, resolve_material("petg"))
     mat = {c["name"]: c for c in run.checks}["material"]
-    np.testing.assert_allclose(mat["estimate"]["printed_mm3"], 1800.0)
-    np.testing.assert_allclose(mat["value"], 1.8 * 1.27)
-    np.testing.assert_allclose(mat["estimate"]["filament_m"], 1800.0 / (np.pi * 0.875**2) / 1000)
+    np.testing.assert_allclose(mat["estimate"]["printed_mm3"], 1080.0)
+    np.testing.assert_allclose(mat["value"], 1.08 * 1.27)
+    np.testing.assert_allclose(mat["estimate"]["filament_m"], 1080.0 / (np.pi * 0.875**2) / 1000)
 
 
 def test_printer_overrides_are_validated():
@@ -226,21 +226,87 @@ def test_island_regions_in_holes_and_among_many():
 def test_region_layers_count_every_post_in_every_layer():
     from fabkit.meshops import manifold as m3
 
-    from fabkit.report.check_material import REGION_OVERHEAD_S
+    from fabkit.report.check_material import REGION_S
 
     posts = [m3.cylinder(20.0, 0.5, 0.5, 16).translate((4.0 * i, 4.0 * j, 0.0)) for i in range(5) for j in range(5)]
     man = m3.union(posts + [m3.cylinder(5.0, 3.0, 3.0, 32).translate((40.0, 0.0, 0.0))])
     pm = PrintMesh(*m3.to_arrays(man, precision="float32"))
     checks, run = statuses(pm.vertices, pm.faces)
     assert checks["islands"]["region_layers"] == 25 * 100 + 25  # 25 posts x 100 layers, the stub x 25 layers
+    np.testing.assert_array_equal(run.marks["layers"][:, 0], [26] * 25 + [25] * 75)
     one, _ = statuses(*S.cylinder(10.0, 20.0))
     assert one["islands"]["region_layers"] == 100
     est = checks["material"]["estimate"]
     assert est["region_layers"] == 2525
-    from fabkit.report.check_material import estimate_print
+    # every region costs its travel in every layer: the same layers as one region each cost 2425 fewer
+    from fabkit.report.check_material import layer_times
 
-    plain = estimate_print(est["volume_mm3"], pm.face_areas.sum(), 20.0, FDM, PLA)
-    np.testing.assert_allclose(est["time_s"] - plain["time_s"], (2525 - 100) * REGION_OVERHEAD_S)
+    table = run.marks["layers"]
+    alone = table.copy()
+    alone[:, 0] = 1
+    skin = float((pm.face_areas * np.abs(pm.face_normals[:, 2])).sum())
+    np.testing.assert_allclose(
+        layer_times(table, 0.2, 0.4, skin)["time_s"].sum() - layer_times(alone, 0.2, 0.4, skin)["time_s"].sum(), 2425 * REGION_S
+    )
+
+
+def _box_time(size, layer=0.2, nozzle=0.4):
+    """The estimate's time of a box by hand: the model of fabkit/report/check_material.py written out."""
+    from fabkit.report import check_material as C
+
+    x, y, z = size
+    n = int(round(z / layer))
+    spacing = C.EXTRUSION_WIDTH_PER_NOZZLE * nozzle - layer * (1 - np.pi / 4)
+    loop = 2 * (x + y)
+    lines = min(C.PERIMETERS * loop, x * y / spacing)
+    infill = x * y - lines * spacing
+    solid = min(1.0, C.SOLID_LAYERS * 2 * x * y / (n * infill))
+    per_layer = []
+    for k in range(n):
+        cap = C.FIRST_LAYER_MM_S if k == 0 else np.inf
+        moves = (
+            loop / min(C.EXTERNAL_PERIMETER_MM_S, cap)
+            + (lines - loop) / min(C.PERIMETER_MM_S, cap)
+            + solid * infill / spacing / min(C.SOLID_INFILL_MM_S, cap)
+            + (1 - solid) * C.INFILL * infill / spacing / min(C.INFILL_MM_S, cap)
+        )
+        per_layer.append(max(C.MOTION_FACTOR * moves + C.REGION_S + C.LAYER_S, C.MIN_LAYER_S))
+    printed = layer * n * (lines * spacing + infill * (solid + (1 - solid) * C.INFILL))
+    return sum(per_layer), printed
+
+
+@pytest.mark.parametrize("size", [(20.0, 20.0, 10.0), (40.0, 10.0, 4.0)])
+def test_the_time_estimate_of_a_box_is_its_closed_form(size):
+    """Each layer of a box is one region of x*y mm^2 inside one loop of 2(x+y) mm: three perimeters, then infill."""
+    checks, run = statuses(*S.box(size))
+    n = int(round(size[2] / 0.2))
+    np.testing.assert_allclose(run.marks["layers"], np.tile([1.0, size[0] * size[1], 2 * (size[0] + size[1]), 0.0], (n, 1)), rtol=1e-9)
+    est = checks["material"]["estimate"]
+    time_s, printed = _box_time(size)
+    np.testing.assert_allclose(est["time_s"], time_s, rtol=1e-9)
+    np.testing.assert_allclose(est["printed_mm3"], printed, rtol=1e-9)
+    assert est["layers"] == n and est["layer_mm"] == 0.2
+    assert "layers of 0.20 mm" in checks["material"]["message"]
+
+
+def test_small_loops_print_at_the_small_perimeter_speed():
+    """A thin tube of 5 mm radius (loops under 41 mm) takes the time of its perimeters at 15 mm/s."""
+    from fabkit.meshops import manifold as m3
+    from fabkit.report import check_material as C
+
+    tube = m3.cylinder(10.0, 5.0, 5.0, 64) - m3.cylinder(12.0, 4.2, 4.2, 64).translate((0.0, 0.0, -1.0))
+    pm = PrintMesh(*m3.to_arrays(tube))
+    checks, run = statuses(pm.vertices, pm.faces)
+    table = run.marks["layers"]
+    np.testing.assert_allclose(table[:, 2], table[:, 3])  # every loop is small
+    loops = 64 * 2 * np.sin(np.pi / 64) * (5.0 + 4.2)
+    np.testing.assert_allclose(table[:, 2], loops, rtol=1e-6)
+    spacing = C.EXTRUSION_WIDTH_PER_NOZZLE * 0.4 - 0.2 * (1 - np.pi / 4)
+    lines = min(C.PERIMETERS * loops, table[0, 1] / spacing)  # the 0.8 mm wall fills with fewer than 3 perimeters a side
+    assert lines < C.PERIMETERS * loops
+    first = C.MOTION_FACTOR * lines / min(C.SMALL_PERIMETER_MM_S, C.FIRST_LAYER_MM_S) + C.REGION_S + C.LAYER_S
+    rest = C.MOTION_FACTOR * lines / C.SMALL_PERIMETER_MM_S + C.REGION_S + C.LAYER_S
+    np.testing.assert_allclose(checks["material"]["estimate"]["time_s"], max(first, C.MIN_LAYER_S) + 49 * max(rest, C.MIN_LAYER_S), rtol=1e-6)
 
 
 @pytest.mark.parametrize("side, status", [(1.0, "warn"), (4.0, "fail")])
@@ -313,7 +379,7 @@ def test_a_wall_exactly_at_the_limit_passes():
 
 
 def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeypatch):
-    """Slow slicing says nothing against the print; a refusal does."""
+    """A slicer out of time warns, saying why a slicer takes long over this print; a refusal fails."""
     import fabkit.report.check_material as cm
 
     v, f = S.box()
@@ -326,6 +392,11 @@ def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeyp
         monkeypatch.setattr(cm, "SLICER_TIMEOUT_S", 0.5)
         entry = cm.check_slicer(PrintMesh(v, f), FDM, PLA).entry
         assert entry["status"] == status, entry["message"]
+        if name == "slow":
+            assert "did not finish slicing within 0.5 s" in entry["message"]
+            # with the island check's layers, it names the regions per layer that make slicing slow
+            slow = cm.check_slicer(PrintMesh(v, f), FDM, PLA, layers=np.tile([40.0, 10.0, 4.0, 4.0], (100, 1))).entry
+            assert "up to 40 separate regions in a layer" in slow["message"] and "slow slice" in slow["message"]
     assert "no way" in entry["message"]
 
 

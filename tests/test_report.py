@@ -235,6 +235,7 @@ def test_key_figures_lead_the_page_and_the_table(mushroom_report):
     est = {c["name"]: c for c in mushroom_report["checks"]}["material"]["estimate"]
     assert line.startswith("30 x 30 x 25 mm")
     assert f"{est['mass_g']:.1f} g PLA" in line and "m filament" in line and "about" in line
+    assert "at 0.20 mm layers" in line  # the layer height the estimate is for
     report = {k: v for k, v in mushroom_report.items() if k != "images"}
     page = render_html(report, {})
     assert page.index("id='figures'") < page.index("<h2>Checks</h2>")

@@ -41,6 +41,25 @@ def _count_regions(cs) -> int:
     return n if n <= 1 else len(cs.decompose())
 
 
+#: A slicer prints a loop this long or shorter (mm) at its small-perimeter speed
+#: (PrusaSlicer: a radius of at most 6.5 mm).
+SMALL_LOOP_MM = 2 * np.pi * 6.5
+
+
+def layer_figures(cs) -> tuple[float, float, float]:
+    """A layer's area (mm^2), the length of all its loops (outlines and holes, mm) and of its small loops (mm)."""
+    total = small = 0.0
+    for poly in cs.to_polygons():
+        p = np.asarray(poly, dtype=np.float64)
+        if len(p) < 2:
+            continue
+        length = float(np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1).sum())
+        total += length
+        if length <= SMALL_LOOP_MM:
+            small += length
+    return float(cs.area()), total, small
+
+
 def _boxes(parts) -> np.ndarray:
     """(k, 4) float64: xmin, ymin, xmax, ymax of each CrossSection."""
     return np.array([p.bounds() for p in parts], dtype=np.float64).reshape(-1, 4)
@@ -94,7 +113,7 @@ def unsupported_regions(layer, below) -> list:
 
 
 def find_islands(
-    manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS
+    manifold, layer_mm: float, z_min: float, z_max: float, max_layers: int = L.ISLAND_MAX_LAYERS, figures: list | None = None
 ) -> tuple[list[dict], float, int]:
     """Regions of each layer with no overlap with the layer below.
 
@@ -106,6 +125,10 @@ def find_islands(
         The part's lowest and highest point.
     max_layers : int
         Above this many layers the step grows to a multiple of ``layer_mm``.
+    figures : list, optional
+        When given, one row per layer sliced is appended to it: regions,
+        area (mm^2), loop length and small-loop length (mm) (:func:`layer_figures`),
+        the print-time estimate's input.
 
     Returns
     -------
@@ -131,7 +154,10 @@ def find_islands(
         if z >= z_max:
             break
         cs = manifold.slice(z)
-        regions += _count_regions(cs)
+        count = _count_regions(cs)
+        regions += count
+        if figures is not None:
+            figures.append((count, *layer_figures(cs)))
         if prev is not None and not cs.is_empty():
             for region in unsupported_regions(cs, prev):
                 c = _centroid(region)
@@ -143,14 +169,23 @@ def find_islands(
     return islands, step, regions * stride
 
 
+def layer_table(rows: list, stride: float = 1.0) -> np.ndarray:
+    """(k, 4) float64: the rows of :func:`find_islands`'s ``figures`` (regions, area mm^2, loops mm, small loops mm); each stands for ``stride`` layers."""
+    table = np.asarray(rows, dtype=np.float64).reshape(-1, 4)
+    if stride > 1.0001:
+        table = np.repeat(table, int(round(stride)), axis=0)
+    return table
+
+
 def check_islands(pm: PrintMesh, printer: dict) -> Finding:
     """Count of islands and the layers they start at; any island fails."""
     if pm.manifold is None:
         return not_checked("islands", "the mesh is not a closed solid (see the solid check)", "count")
     layer = printer["layer_mm"]
     lo, hi = pm.bounds
-    islands, step, region_layers = find_islands(pm.manifold, layer, float(lo[2]), float(hi[2]))
-    marks = {"islands": islands, "region_layers": region_layers}
+    rows: list = []
+    islands, step, region_layers = find_islands(pm.manifold, layer, float(lo[2]), float(hi[2]), figures=rows)
+    marks = {"islands": islands, "region_layers": region_layers, "layers": layer_table(rows, step / layer)}
     coarse = f" (sliced every {step:.2f} mm)" if step > layer * 1.0001 else ""
     extra = dict(islands=islands[:50], step_mm=step, region_layers=region_layers)
     if not islands:

@@ -1,20 +1,30 @@
 """Material and print time: fabkit's own estimate, and PrusaSlicer's figures when asked.
 
-The estimate (:func:`estimate_print`) is a small model, fitted to PrusaSlicer
-2.5's own estimates with its default settings (3 perimeters, 3 top/bottom
-layers, 20 % infill, 0.2 mm layers) on eight prints: a cube, a tube, a slab,
-a cylinder, a dome shell, 25 and 100 thin posts, and a hyperbolic disk on 112
-struts. It lands within 16 % of the slicer's time on seven of them (100
-posts: 40 % under) and within 20 % of its filament:
+The estimate (:func:`estimate_print`) follows what PrusaSlicer 2.5 does with
+its default settings, layer by layer, from the layers the island check slices
+(each layer's regions, area, and the length of its loops):
 
-* FDM: the extruded volume is a shell of depth ``3 x 1.125 x nozzle`` (three
-  perimeters) under the whole surface, capped at the solid volume, plus 20 %
-  of the rest; time = extruded volume / (50 mm/s x 1.125 nozzle x layer)
-  + 2 s per layer (layer change) + 0.3 s per region per layer (travel,
-  retraction, slow small perimeters: a layer through 100 struts costs 30 s);
-  filament length = extruded volume / filament cross-section.
+* FDM: each loop (outline or hole) gets up to 3 perimeters of
+  ``1.125 x nozzle`` lines, laid ``width - layer (1 - pi/4)`` apart; the
+  outermost one at 30 mm/s, the inner ones at 60 mm/s, and every perimeter
+  of a loop at most 41 mm long (radius 6.5 mm: a strut, a branch, a small
+  hole) at 15 mm/s. What the perimeters leave is infill: solid (20 mm/s)
+  within 3 layers of a top or bottom surface, 20 % sparse (80 mm/s) deeper
+  in. The first layer prints at 30 mm/s at most. A layer takes at least 5 s
+  (the slicer slows a short layer down to let it cool). On top of the
+  moves at their set speeds come three fitted constants:
+  :data:`MOTION_FACTOR` (acceleration and corners: the moves take that much
+  longer), :data:`REGION_S` per region per layer (travel to it, retraction,
+  the seam) and :data:`LAYER_S` per layer (the layer change). Filament is
+  the printed volume (the area each layer covers times its height) over the
+  filament's cross-section.
 * Resin: the solid volume cures (no infill); time = 8 s per layer
   (2.5 s exposure, 5.5 s peel and settle).
+
+The three constants are fitted to PrusaSlicer 2.5's G-code estimates of the
+gallery's prints at 0.2 mm layers (``python benchmarks/estimate.py --fit``,
+whose table is in benchmarks/README.md); the estimate is for the printer's
+layer height, and so is the PrusaSlicer run beside it.
 
 :func:`slice_with_prusaslicer` runs ``prusa-slicer --export-gcode`` in a
 temporary folder and reads the G-code's own ``estimated printing time`` and
@@ -34,20 +44,96 @@ import numpy as np
 from fabkit.report.meshdata import PrintMesh
 from fabkit.report.result import Finding, make_entry, not_checked
 
-#: Shape of the estimate (see the module docstring).
+#: PrusaSlicer 2.5's defaults the estimate follows (counts, fractions, mm/s).
 PERIMETERS = 3
+SOLID_LAYERS = 3
 EXTRUSION_WIDTH_PER_NOZZLE = 1.125
 INFILL = 0.20
-SPEED_MM_S = 50.0
-LAYER_OVERHEAD_S = 2.0
-REGION_OVERHEAD_S = 0.3
+EXTERNAL_PERIMETER_MM_S = 30.0
+PERIMETER_MM_S = 60.0
+SMALL_PERIMETER_MM_S = 15.0
+SOLID_INFILL_MM_S = 20.0
+INFILL_MM_S = 80.0
+FIRST_LAYER_MM_S = 30.0
+MIN_LAYER_S = 5.0
+
+#: Fitted to PrusaSlicer's estimates of the gallery at 0.2 mm (benchmarks/estimate.py --fit).
+MOTION_FACTOR = 1.3
+REGION_S = 0.3
+LAYER_S = 1.0
+
 RESIN_LAYER_S = 8.0
 
 SLICER_TIMEOUT_S = 600
 
 
+def layer_times(
+    layers: np.ndarray, layer_mm: float, nozzle_mm: float, skin_area_mm2: float, constants: tuple[float, float, float] | None = None
+) -> dict:
+    """The FDM estimate's time of every layer and the volume it prints.
+
+    Parameters
+    ----------
+    layers : (k, 4) float64
+        Per layer, from the bed up: regions, area (mm^2), length of its loops
+        and of its small loops (mm), as :func:`fabkit.report.check_layers.layer_table` gives them.
+    layer_mm, nozzle_mm : float, mm
+    skin_area_mm2 : float, mm^2
+        Area of the top and bottom surfaces seen from above (each face's area
+        times |n_z|): solid infill lies within ``SOLID_LAYERS`` of them.
+    constants : (3,) float, optional
+        ``MOTION_FACTOR``, ``REGION_S``, ``LAYER_S`` (the fit tries others).
+
+    Returns
+    -------
+    dict
+        ``time_s`` (k,) seconds per layer, ``printed_mm3`` and the parts:
+        ``perimeter_mm`` and ``small_perimeter_mm`` (line lengths),
+        ``infill_area_mm2`` (summed over layers), ``solid_fraction``.
+    """
+    motion, region_s, layer_s = (MOTION_FACTOR, REGION_S, LAYER_S) if constants is None else constants
+    t = np.asarray(layers, dtype=np.float64).reshape(-1, 4)
+    regions, area, loops, small = t.T
+    width = EXTRUSION_WIDTH_PER_NOZZLE * nozzle_mm
+    spacing = width - layer_mm * (1.0 - np.pi / 4.0)  # PrusaSlicer's line spacing: lines overlap by their rounded sides
+    cover = np.minimum(area, PERIMETERS * spacing * loops)
+    lines = cover / spacing
+    external = np.minimum(loops, lines)
+    frac_small = np.divide(small, loops, out=np.zeros_like(loops), where=loops > 0)
+    infill = area - cover
+    solid = min(1.0, SOLID_LAYERS * skin_area_mm2 / max(float(infill.sum()), 1e-9))
+    first = np.zeros(len(t), dtype=bool)
+    first[:1] = True
+    cap = np.where(first, FIRST_LAYER_MM_S, np.inf)
+    moves = (
+        external * (1 - frac_small) / np.minimum(EXTERNAL_PERIMETER_MM_S, cap)
+        + (lines - external) * (1 - frac_small) / np.minimum(PERIMETER_MM_S, cap)
+        + lines * frac_small / np.minimum(SMALL_PERIMETER_MM_S, cap)
+        + solid * infill / spacing / np.minimum(SOLID_INFILL_MM_S, cap)
+        + (1 - solid) * INFILL * infill / spacing / np.minimum(INFILL_MM_S, cap)
+    )
+    time_s = motion * moves + region_s * regions + layer_s
+    time_s = np.where(area > 0, np.maximum(time_s, MIN_LAYER_S), 0.0)
+    printed = layer_mm * float((cover + infill * (solid + (1 - solid) * INFILL)).sum())
+    return {
+        "time_s": time_s,
+        "printed_mm3": printed,
+        "perimeter_mm": float((lines * (1 - frac_small)).sum()),
+        "small_perimeter_mm": float((lines * frac_small).sum()),
+        "infill_area_mm2": float(infill.sum()),
+        "solid_fraction": float(solid),
+    }
+
+
 def estimate_print(
-    volume_mm3: float, area_mm2: float, height_mm: float, printer: dict, material: dict, region_layers: int | None = None
+    volume_mm3: float,
+    area_mm2: float,
+    height_mm: float,
+    printer: dict,
+    material: dict,
+    region_layers: int | None = None,
+    layers: np.ndarray | None = None,
+    skin_area_mm2: float | None = None,
 ) -> dict:
     """fabkit's estimate of material and print time.
 
@@ -62,26 +148,41 @@ def estimate_print(
         As from :func:`fabkit.report.limits.resolve_printer` / ``resolve_material``.
     region_layers : int, optional
         Connected regions summed over all layers (the island check counts
-        them); one per layer when not given.
+        them); one per layer when not given. Used only without ``layers``.
+    layers : (k, 4) float64, optional
+        The sliced layers (see :func:`layer_times`). Without them, every layer
+        is taken alike: the volume's mean area, the side walls' area over the
+        height as loop length, no small loops.
+    skin_area_mm2 : float, mm^2, optional
+        Top and bottom area seen from above; default half the surface area.
 
     Returns
     -------
     dict
         ``volume_mm3``, ``printed_mm3`` (what is deposited or cured),
         ``mass_g``, ``filament_m`` (None for resin), ``layers``,
-        ``region_layers``, ``time_s``.
+        ``region_layers``, ``layer_mm`` (the layer height the figures are
+        for), ``time_s``.
     """
-    layers = int(np.ceil(height_mm / printer["layer_mm"])) if height_mm > 0 else 0
+    h = printer["layer_mm"]
+    n_layers = int(np.ceil(height_mm / h)) if height_mm > 0 else 0
     if printer["profile"] == "resin":
         printed = volume_mm3
-        time_s = layers * RESIN_LAYER_S
+        time_s = n_layers * RESIN_LAYER_S
     else:
-        width = EXTRUSION_WIDTH_PER_NOZZLE * printer["nozzle_mm"]
-        shell = min(volume_mm3, area_mm2 * PERIMETERS * width)
-        printed = shell + INFILL * max(0.0, volume_mm3 - shell)
-        flow = SPEED_MM_S * width * printer["layer_mm"]  # mm^3/s
-        regions = layers if region_layers is None else max(int(region_layers), layers)
-        time_s = printed / flow + layers * LAYER_OVERHEAD_S + regions * REGION_OVERHEAD_S
+        skin = 0.5 * area_mm2 if skin_area_mm2 is None else skin_area_mm2
+        if layers is None:
+            per = max(n_layers, 1)
+            regions = (n_layers if region_layers is None else max(int(region_layers), n_layers)) / per
+            side = max(area_mm2 - skin, 0.0)
+            layers = np.tile([regions, volume_mm3 / max(height_mm, h), side / max(height_mm, h), 0.0], (n_layers, 1))
+        else:
+            layers = np.asarray(layers, dtype=np.float64).reshape(-1, 4)
+            region_layers = int(layers[:, 0].sum())
+            n_layers = len(layers)
+        parts = layer_times(layers, h, printer["nozzle_mm"], skin)
+        printed = parts["printed_mm3"]
+        time_s = float(parts["time_s"].sum())
     d = material.get("filament_mm")
     filament_m = printed / (np.pi * (d / 2) ** 2) / 1000.0 if d else None
     return {
@@ -89,8 +190,9 @@ def estimate_print(
         "printed_mm3": float(printed),
         "mass_g": float(printed / 1000.0 * material["density_g_cm3"]),
         "filament_m": None if filament_m is None else float(filament_m),
-        "layers": layers,
+        "layers": n_layers,
         "region_layers": region_layers,
+        "layer_mm": float(h),
         "time_s": float(time_s),
     }
 
@@ -130,8 +232,10 @@ def parse_gcode_figures(gcode: str) -> dict:
     return out
 
 
-def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executable: str = "prusa-slicer") -> dict:
-    """Slice with PrusaSlicer in a temporary folder; its figures, or ``error``.
+def slice_with_prusaslicer(
+    pm: PrintMesh, printer: dict, material: dict, executable: str = "prusa-slicer", timeout_s: float | None = None
+) -> dict:
+    """Slice with PrusaSlicer (its defaults, the printer's layer height) in a temporary folder; its figures, or ``error``.
 
     Returns
     -------
@@ -141,6 +245,7 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
     """
     from fabkit.io.stl import write_stl
 
+    timeout_s = SLICER_TIMEOUT_S if timeout_s is None else timeout_s
     exe = shutil.which(executable)
     if exe is None:
         return {"ok": False, "error": f"{executable} is not on PATH"}
@@ -162,9 +267,9 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
             cmd += ["--filament-diameter", f"{material['filament_mm']:g}"]
         cmd.append(str(model))
         try:
-            proc = subprocess.run(cmd, capture_output=True, encoding="utf-8", errors="replace", timeout=SLICER_TIMEOUT_S, cwd=tmp)
+            proc = subprocess.run(cmd, capture_output=True, encoding="utf-8", errors="replace", timeout=timeout_s, cwd=tmp)
         except subprocess.TimeoutExpired:
-            return {"ok": False, "timed_out": True, "error": f"prusa-slicer took longer than {SLICER_TIMEOUT_S} s"}
+            return {"ok": False, "timed_out": True, "error": f"prusa-slicer took longer than {timeout_s:g} s"}
         if proc.returncode != 0 or not out.exists():
             lines = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip() and "[trace]" not in ln and "[debug]" not in ln]
             return {"ok": False, "error": " / ".join(lines[-3:]) or f"exit code {proc.returncode}"}
@@ -172,36 +277,39 @@ def slice_with_prusaslicer(pm: PrintMesh, printer: dict, material: dict, executa
     return {"ok": True, **figures}
 
 
-def _estimate(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None) -> dict:
+def _estimate(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None, layers: np.ndarray | None = None) -> dict:
     height = float(pm.bounds[1, 2] - pm.bounds[0, 2])
-    return estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), height, printer, material, region_layers)
+    skin = float((pm.face_areas * np.abs(pm.face_normals[:, 2])).sum())
+    return estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), height, printer, material, region_layers, layers, skin)
 
 
-def check_material(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
-    """Volume, mass, filament and time (fabkit's estimate); passes (a figure, not a limit) for a closed solid."""
+def check_material(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None, layers: np.ndarray | None = None) -> Finding:
+    """Volume, mass, filament and time (fabkit's estimate at the printer's layer height); passes (a figure, not a limit) for a closed solid.
+
+    ``layers`` is the island check's table of the sliced layers (``marks["layers"]``).
+    """
     if not pm.is_closed or pm.signed_volume <= 0:
         return not_checked("material", "the mesh is not a closed solid, so it has no volume (see the solid check)", "g")
-    est = _estimate(pm, printer, material, region_layers)
+    est = _estimate(pm, printer, material, region_layers, layers)
     fil = f", {est['filament_m']:.2f} m of {material['filament_mm']:g} mm filament" if est["filament_m"] is not None else ""
     msg = (
         f"volume {est['volume_mm3'] / 1000:.2f} cm^3, {est['mass_g']:.1f} g {material['name'].upper()} printed{fil}, "
-        f"{est['layers']} layers, about {fmt_duration(est['time_s'])} (fabkit estimate)"
+        f"{est['layers']} layers of {est['layer_mm']:.2f} mm, about {fmt_duration(est['time_s'])} (fabkit estimate)"
     )
     return Finding(make_entry("material", "pass", est["mass_g"], None, "g", msg, estimate=est))
 
 
-def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None) -> Finding:
-    """PrusaSlicer's own time and filament; fails when it refuses the model, warns when it runs out of time (FDM profiles only)."""
+def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None = None, layers: np.ndarray | None = None) -> Finding:
+    """PrusaSlicer's own time and filament at the printer's layer height; fails when it refuses the model, warns when it runs out of time (FDM profiles only)."""
     if printer["profile"] != "fdm":
         return not_checked("slicer", f"the PrusaSlicer comparison slices FDM prints; the profile is {printer['profile']!r}", "s")
     res = slice_with_prusaslicer(pm, printer, material)
+    at = f"at {printer['layer_mm']:.2f} mm layers"
     if res.get("timed_out"):
-        # slow slicing (a large organic print on a small machine) says nothing against the print
-        msg = f"PrusaSlicer did not finish within {SLICER_TIMEOUT_S} s, so it gives no estimate; the material check's estimate stands"
-        return Finding(make_entry("slicer", "warn", None, None, "s", msg, slicer=res))
+        return Finding(make_entry("slicer", "warn", None, None, "s", _slow_to_slice(pm, layers), slicer=res))
     if not res["ok"]:
         return Finding(make_entry("slicer", "fail", None, None, "s", f"prusa-slicer refused the model: {res['error']}", slicer=res))
-    est = _estimate(pm, printer, material, region_layers)
+    est = _estimate(pm, printer, material, region_layers, layers)
     parts = []
     if "time_s" in res:
         parts.append(f"{fmt_duration(res['time_s'])} (fabkit estimate {fmt_duration(est['time_s'])})")
@@ -209,5 +317,19 @@ def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: in
         parts.append(f"{res['filament_mm'] / 1000:.2f} m filament")
     if "filament_g" in res:
         parts.append(f"{res['filament_g']:.1f} g")
-    msg = "PrusaSlicer: " + (", ".join(parts) if parts else "sliced (no figures in the G-code)")
-    return Finding(make_entry("slicer", "pass", res.get("time_s"), None, "s", msg, slicer=res))
+    msg = f"PrusaSlicer {at}: " + (", ".join(parts) if parts else "sliced (no figures in the G-code)")
+    return Finding(make_entry("slicer", "pass", res.get("time_s"), None, "s", msg, slicer=res, layer_mm=printer["layer_mm"]))
+
+
+def _slow_to_slice(pm: PrintMesh, layers: np.ndarray | None) -> str:
+    """What a slicer timeout says about the print: its regions per layer, and whose they are."""
+    msg = f"PrusaSlicer did not finish slicing within {SLICER_TIMEOUT_S} s"
+    if layers is not None and len(layers):
+        regions = np.asarray(layers, dtype=np.float64)[:, 0]
+        whose = " (most of them the supports' branches)" if pm.strut_faces is not None and len(pm.strut_faces) else ""
+        msg += (
+            f": the print has up to {regions.max():.0f} separate regions in a layer, {regions.mean():.0f} on average{whose}, "
+            "and the slicer's perimeter and overhang work on each of them in every layer is what takes the time; "
+            "expect a slow slice in your slicer too (fewer, thicker supports slice faster)"
+        )
+    return msg + ". It gives no estimate; the material check's estimate stands"

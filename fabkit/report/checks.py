@@ -86,12 +86,12 @@ def run_checks(
             found.entry["message"] += "; switch supports on in the slicer (support.supports is 'none')"
         checks.append(found.entry)
         marks.update(found.marks)
-    region_layers = marks.get("region_layers")
-    checks.append(check_material(pm, printer, material, region_layers).entry)
+    region_layers, layers = marks.get("region_layers"), marks.get("layers")
+    checks.append(check_material(pm, printer, material, region_layers, layers).entry)
     if slicer != "none":
         if slicer not in SLICERS:
             raise ValueError(f"unknown slicer {slicer!r}; expected 'none' or one of {sorted(SLICERS)}")
         if progress is not None:
             progress.update(f"slicing with {slicer}", fraction=len(steps) / (len(steps) + 1))
-        checks.append(SLICERS[slicer](pm, printer, material, region_layers).entry)
+        checks.append(SLICERS[slicer](pm, printer, material, region_layers, layers).entry)
     return CheckRun(checks=checks, marks=marks)

@@ -64,7 +64,8 @@ def key_figures(report: dict) -> str:
         parts.append(f"{est['mass_g']:.1f} g {name.upper()}".rstrip())
         if est.get("filament_m") is not None:
             parts.append(f"{est['filament_m']:.1f} m filament")
-        parts.append(f"about {fmt_duration(est['time_s'])}")
+        at = f" at {est['layer_mm']:.2f} mm layers" if est.get("layer_mm") else ""
+        parts.append(f"about {fmt_duration(est['time_s'])}{at}")
     sl = (by.get("slicer") or {}).get("slicer") or {}
     if sl.get("time_s") is not None:
         from fabkit.report.check_material import fmt_duration

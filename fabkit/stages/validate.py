@@ -16,7 +16,7 @@ from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.stages._section import SectionModel
 
-VERSION = 3
+VERSION = 4
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
@@ -48,7 +48,9 @@ class Section(SectionModel):
         None, description="material for mass and filament figures (density in g/cm^3); default 'pla' for fdm, 'resin' for resin"
     )
     slicer: Literal["none", "prusaslicer"] = Field(
-        "none", description="also slice with PrusaSlicer (on PATH) and report its time and filament beside fabkit's estimate"
+        "none",
+        description="also slice with PrusaSlicer (on PATH; its default settings at the printer's layer height) and report its "
+        "time and filament beside fabkit's estimate for the same layers",
     )
     renders: bool = Field(True, description="render the report's pictures (off-screen, no display needed)")
 
