@@ -39,9 +39,10 @@ from _common import machine, revision  # noqa: E402
 
 
 def layer_data(stl: Path, printer: dict):
-    """The print as a PrintMesh, its layer table and its skin area (mm^2)."""
+    """The print as a PrintMesh, its layer table and its skin per layer (mm^2), as the material check makes them."""
     from fabkit.io.stl import read_stl
     from fabkit.report.check_layers import find_islands, layer_table
+    from fabkit.report.check_material import skin_per_layer
     from fabkit.report.meshdata import PrintMesh
 
     V, F = read_stl(stl)[:2]
@@ -49,8 +50,8 @@ def layer_data(stl: Path, printer: dict):
     lo, hi = pm.bounds
     rows: list = []
     _, step, _ = find_islands(pm.manifold, printer["layer_mm"], float(lo[2]), float(hi[2]), figures=rows)
-    skin = float((pm.face_areas * np.abs(pm.face_normals[:, 2])).sum())
-    return pm, layer_table(rows, step / printer["layer_mm"]), skin
+    table = layer_table(rows, step / printer["layer_mm"])
+    return pm, table, skin_per_layer(pm, len(table), printer["layer_mm"])
 
 
 def slicer_figures(name: str, stl: Path, pm, printer: dict, material: dict, timeout_s: float) -> dict:

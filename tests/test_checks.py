@@ -260,9 +260,10 @@ def _box_time(size, layer=0.2, nozzle=0.4):
     loop = 2 * (x + y)
     lines = min(C.PERIMETERS * loop, x * y / spacing)
     infill = x * y - lines * spacing
-    solid = min(1.0, C.SOLID_LAYERS * 2 * x * y / (n * infill))
-    per_layer = []
+    per_layer, printed = [], 0.0
     for k in range(n):
+        solid = 1.0 if k < C.SOLID_LAYERS or k >= n - C.SOLID_LAYERS else 0.0  # 3 bottom and 3 top layers
+        printed += layer * (lines * spacing + infill * (solid + (1 - solid) * C.INFILL))
         cap = C.FIRST_LAYER_MM_S if k == 0 else np.inf
         moves = (
             loop / min(C.EXTERNAL_PERIMETER_MM_S, cap)
@@ -271,13 +272,12 @@ def _box_time(size, layer=0.2, nozzle=0.4):
             + (1 - solid) * C.INFILL * infill / spacing / min(C.INFILL_MM_S, cap)
         )
         per_layer.append(max(C.MOTION_FACTOR * moves + C.REGION_S + C.LAYER_S, C.MIN_LAYER_S))
-    printed = layer * n * (lines * spacing + infill * (solid + (1 - solid) * C.INFILL))
     return sum(per_layer), printed
 
 
 @pytest.mark.parametrize("size", [(20.0, 20.0, 10.0), (40.0, 10.0, 4.0)])
 def test_the_time_estimate_of_a_box_is_its_closed_form(size):
-    """Each layer of a box is one region of x*y mm^2 inside one loop of 2(x+y) mm: three perimeters, then infill."""
+    """Each layer of a box is one region of x*y mm^2 inside one loop of 2(x+y) mm: three perimeters, then infill, solid in the 3 layers at each end."""
     checks, run = statuses(*S.box(size))
     n = int(round(size[2] / 0.2))
     np.testing.assert_allclose(run.marks["layers"], np.tile([1.0, size[0] * size[1], 2 * (size[0] + size[1]), 0.0], (n, 1)), rtol=1e-9)

@@ -4,6 +4,10 @@ The solid is sliced (manifold3d ``slice``) at the middle of every layer above
 the first; each connected region of a layer (``CrossSection.decompose``) that
 shares no area with the previous layer starts in mid-air. The first layer
 rests on the bed (the lowest point: slicers drop the part onto the bed).
+
+The same slices give the print-time estimate its input (:func:`layer_table`):
+per layer, the regions, the area and the length of the loops, and of those
+short enough for a slicer's small-perimeter speed.
 """
 
 from __future__ import annotations

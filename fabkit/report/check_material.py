@@ -9,8 +9,8 @@ its default settings, layer by layer, from the layers the island check slices
   outermost one at 30 mm/s, the inner ones at 60 mm/s, and every perimeter
   of a loop at most 41 mm long (radius 6.5 mm: a strut, a branch, a small
   hole) at 15 mm/s. What the perimeters leave is infill: solid (20 mm/s)
-  within 3 layers of a top or bottom surface, 20 % sparse (80 mm/s) deeper
-  in. The first layer prints at 30 mm/s at most. A layer takes at least 5 s
+  within 3 layers of a top or bottom surface (:func:`skin_per_layer`), 20 %
+  sparse (80 mm/s) deeper in. The first layer prints at 30 mm/s at most. A layer takes at least 5 s
   (the slicer slows a short layer down to let it cool). On top of the
   moves at their set speeds come three fitted constants:
   :data:`MOTION_FACTOR` (acceleration and corners: the moves take that much
@@ -68,7 +68,7 @@ SLICER_TIMEOUT_S = 600
 
 
 def layer_times(
-    layers: np.ndarray, layer_mm: float, nozzle_mm: float, skin_area_mm2: float, constants: tuple[float, float, float] | None = None
+    layers: np.ndarray, layer_mm: float, nozzle_mm: float, skin_mm2, constants: tuple[float, float, float] | None = None
 ) -> dict:
     """The FDM estimate's time of every layer and the volume it prints.
 
@@ -78,9 +78,10 @@ def layer_times(
         Per layer, from the bed up: regions, area (mm^2), length of its loops
         and of its small loops (mm), as :func:`fabkit.report.check_layers.layer_table` gives them.
     layer_mm, nozzle_mm : float, mm
-    skin_area_mm2 : float, mm^2
-        Area of the top and bottom surfaces seen from above (each face's area
-        times |n_z|): solid infill lies within ``SOLID_LAYERS`` of them.
+    skin_mm2 : (k,) float64 or float, mm^2
+        Per layer, the area of the top and bottom surfaces (seen from above)
+        within ``SOLID_LAYERS`` of it, where the infill is solid
+        (:func:`skin_per_layer`); a float is the whole print's, spread evenly.
     constants : (3,) float, optional
         ``MOTION_FACTOR``, ``REGION_S``, ``LAYER_S`` (the fit tries others).
 
@@ -101,7 +102,9 @@ def layer_times(
     external = np.minimum(loops, lines)
     frac_small = np.divide(small, loops, out=np.zeros_like(loops), where=loops > 0)
     infill = area - cover
-    solid = min(1.0, SOLID_LAYERS * skin_area_mm2 / max(float(infill.sum()), 1e-9))
+    if np.ndim(skin_mm2) == 0:
+        skin_mm2 = np.full(len(t), SOLID_LAYERS * float(skin_mm2) / max(len(t), 1))
+    solid = np.minimum(infill, np.asarray(skin_mm2, dtype=np.float64)[: len(t)]) / np.maximum(infill, 1e-12)
     first = np.zeros(len(t), dtype=bool)
     first[:1] = True
     cap = np.where(first, FIRST_LAYER_MM_S, np.inf)
@@ -121,8 +124,28 @@ def layer_times(
         "perimeter_mm": float((lines * (1 - frac_small)).sum()),
         "small_perimeter_mm": float((lines * frac_small).sum()),
         "infill_area_mm2": float(infill.sum()),
-        "solid_fraction": float(solid),
+        "solid_fraction": float((solid * infill).sum() / max(float(infill.sum()), 1e-12)),
     }
+
+
+def skin_per_layer(pm: PrintMesh, n_layers: int, layer_mm: float) -> np.ndarray:
+    """(n_layers,) float64, mm^2: the top and bottom area within ``SOLID_LAYERS`` of each layer.
+
+    Each face counts with its area seen from above (area x |n_z|) in the
+    layer its centroid lies in: a face looking up makes that layer and the
+    ``SOLID_LAYERS - 1`` below it solid, one looking down that layer and the
+    ones above, as a slicer's top and bottom shells.
+    """
+    nz = pm.face_normals[:, 2]
+    seen = pm.face_areas * np.abs(nz)
+    k = np.clip(np.floor((pm.centroids[:, 2] - pm.z_min) / layer_mm).astype(np.int64), 0, max(n_layers - 1, 0))
+    up = np.bincount(k[nz > 0], seen[nz > 0], minlength=n_layers)[:n_layers]
+    down = np.bincount(k[nz < 0], seen[nz < 0], minlength=n_layers)[:n_layers]
+    out = np.zeros(n_layers)
+    for j in range(SOLID_LAYERS):
+        out[: n_layers - j] += up[j:]
+        out[j:] += down[: n_layers - j]
+    return out
 
 
 def estimate_print(
@@ -133,7 +156,7 @@ def estimate_print(
     material: dict,
     region_layers: int | None = None,
     layers: np.ndarray | None = None,
-    skin_area_mm2: float | None = None,
+    skin_mm2=None,
 ) -> dict:
     """fabkit's estimate of material and print time.
 
@@ -153,8 +176,10 @@ def estimate_print(
         The sliced layers (see :func:`layer_times`). Without them, every layer
         is taken alike: the volume's mean area, the side walls' area over the
         height as loop length, no small loops.
-    skin_area_mm2 : float, mm^2, optional
-        Top and bottom area seen from above; default half the surface area.
+    skin_mm2 : (k,) float64 or float, mm^2, optional
+        Per layer, the top and bottom area within reach (see
+        :func:`layer_times`), or the whole print's; default half the surface
+        area.
 
     Returns
     -------
@@ -170,11 +195,11 @@ def estimate_print(
         printed = volume_mm3
         time_s = n_layers * RESIN_LAYER_S
     else:
-        skin = 0.5 * area_mm2 if skin_area_mm2 is None else skin_area_mm2
+        skin = 0.5 * area_mm2 if skin_mm2 is None else skin_mm2
         if layers is None:
             per = max(n_layers, 1)
             regions = (n_layers if region_layers is None else max(int(region_layers), n_layers)) / per
-            side = max(area_mm2 - skin, 0.0)
+            side = max(area_mm2 - float(np.sum(skin)) / (SOLID_LAYERS if np.ndim(skin) else 1), 0.0)
             layers = np.tile([regions, volume_mm3 / max(height_mm, h), side / max(height_mm, h), 0.0], (n_layers, 1))
         else:
             layers = np.asarray(layers, dtype=np.float64).reshape(-1, 4)
@@ -279,7 +304,10 @@ def slice_with_prusaslicer(
 
 def _estimate(pm: PrintMesh, printer: dict, material: dict, region_layers: int | None, layers: np.ndarray | None = None) -> dict:
     height = float(pm.bounds[1, 2] - pm.bounds[0, 2])
-    skin = float((pm.face_areas * np.abs(pm.face_normals[:, 2])).sum())
+    if layers is not None:
+        skin = skin_per_layer(pm, len(layers), printer["layer_mm"])
+    else:
+        skin = float((pm.face_areas * np.abs(pm.face_normals[:, 2])).sum())
     return estimate_print(abs(pm.signed_volume), float(pm.face_areas.sum()), height, printer, material, region_layers, layers, skin)
 
 
