@@ -397,6 +397,9 @@ def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeyp
             # with the island check's layers, it names the regions per layer that make slicing slow
             slow = cm.check_slicer(PrintMesh(v, f), FDM, PLA, layers=np.tile([40.0, 10.0, 4.0, 4.0], (100, 1))).entry
             assert "up to 40 separate regions in a layer" in slow["message"] and "slow slice" in slow["message"]
+            assert "refuses" not in slow["hint"] and "support.spacing_mm" not in slow["hint"]  # its own hint; no supports to thin
+            strutted = PrintMesh(v, f, strut_faces=np.arange(4))
+            assert "support.spacing_mm" in cm.check_slicer(strutted, FDM, PLA, layers=np.tile([40.0, 10.0, 4.0, 4.0], (100, 1))).entry["hint"]
     assert "no way" in entry["message"]
 
 

@@ -264,6 +264,15 @@ def test_no_hint_proposes_what_the_recipe_already_says():
     assert hint_for("islands", held) is None  # nothing left to propose
     assert "support.base: plate" not in (hint_for("stability", held) or "")
     assert "support.base: plate" in hint_for("stability", bare) and "foot_diameter" in hint_for("stability", bare)
+    # a check that named its own hint keeps it; the others get the table's
+    from fabkit.report.validate import add_hints
+
+    checks = [
+        {"name": "slicer", "status": "warn", "message": "did not finish", "hint": "raise support.spacing_mm"},
+        {"name": "slicer", "status": "fail", "message": "refused"},
+    ]
+    add_hints(checks, held)
+    assert [c["hint"] for c in checks] == ["raise support.spacing_mm", hint_for("slicer", held)]
 
 
 def test_every_recipe_key_a_hint_names_exists():

@@ -337,7 +337,7 @@ def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: in
     res = slice_with_prusaslicer(pm, printer, material)
     at = f"at {printer['layer_mm']:.2f} mm layers"
     if res.get("timed_out"):
-        return Finding(make_entry("slicer", "warn", None, None, "s", _slow_to_slice(pm, layers), slicer=res))
+        return Finding(make_entry("slicer", "warn", None, None, "s", _slow_to_slice(pm, layers), slicer=res, hint=_slow_hint(pm)))
     if not res["ok"]:
         return Finding(make_entry("slicer", "fail", None, None, "s", f"prusa-slicer refused the model: {res['error']}", slicer=res))
     est = _estimate(pm, printer, material, region_layers, layers)
@@ -350,6 +350,14 @@ def check_slicer(pm: PrintMesh, printer: dict, material: dict, region_layers: in
         parts.append(f"{res['filament_g']:.1f} g")
     msg = f"PrusaSlicer {at}: " + (", ".join(parts) if parts else "sliced (no figures in the G-code)")
     return Finding(make_entry("slicer", "pass", res.get("time_s"), None, "s", msg, slicer=res, layer_mm=printer["layer_mm"]))
+
+
+def _slow_hint(pm: PrintMesh) -> str:
+    """What helps a print that the slicer could not finish: fewer support branches, or the slicer's cheaper perimeters."""
+    cheaper = "in PrusaSlicer, --no-overhangs --no-extra-perimeters slice the same filament many times faster"
+    if pm.strut_faces is not None and len(pm.strut_faces):
+        return f"raise support.spacing_mm (fewer support tips, so fewer branches in every layer); {cheaper}"
+    return cheaper
 
 
 def _slow_to_slice(pm: PrintMesh, layers: np.ndarray | None) -> str:

@@ -64,11 +64,13 @@ def hint_for(name: str, settings: dict | None = None) -> str | None:
 def add_hints(checks: list[dict], settings: dict | None = None) -> None:
     """Give every check that does not pass the recipe keys that help (``hint``), leaving out what ``settings`` already has.
 
+    A check that named its own hint (the slicer's, when it ran out of time) keeps it.
+
     ``settings``: the support section's ``supports``, ``orient``, ``spacing_mm``
     and ``base``, where the print came from a recipe.
     """
     for c in checks:
-        if c["status"] != "pass" and c["name"] in RECIPE_HINTS and not c["message"].startswith("not checked"):
+        if c["status"] != "pass" and c["name"] in RECIPE_HINTS and not c["message"].startswith("not checked") and "hint" not in c:
             hint = hint_for(c["name"], settings)
             if hint:
                 c["hint"] = hint
