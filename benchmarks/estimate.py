@@ -93,7 +93,10 @@ def table(prints: list[dict], constants, printer: dict, title: str) -> list[floa
     from fabkit.report.check_material import layer_times
 
     print(f"\n{title}")
-    head = f"{'print':20s} {'layers':>6s} {'regions/layer':>13s} {'fabkit':>11s} {'PrusaSlicer':>11s} {'ratio':>6s} {'filament fabkit':>15s} {'PrusaSlicer':>11s}"
+    head = (
+        f"{'print':20s} {'layers':>6s} {'regions/layer':>13s} {'fabkit':>11s} {'PrusaSlicer':>11s} {'ratio':>6s} "
+        f"{'filament fabkit':>15s} {'PrusaSlicer':>11s} {'slicing took':>12s}"
+    )
     print(head)
     print("-" * len(head))
     ratios = []
@@ -105,7 +108,7 @@ def table(prints: list[dict], constants, printer: dict, title: str) -> list[floa
         ratios.append(ratio)
         print(
             f"{p['name']:20s} {len(p['layers']):6d} {p['layers'][:, 0].mean():13.0f} {hours(t):>11s} {hours(p['slicer']['time_s']):>11s} "
-            f"{ratio:6.3f} {fil:13.2f} m {p['slicer'].get('filament_mm', float('nan')) / 1000:9.2f} m"
+            f"{ratio:6.3f} {fil:13.2f} m {p['slicer'].get('filament_mm', float('nan')) / 1000:9.2f} m {p['slicer'].get('slice_s', float('nan')):10.0f} s"
         )
     r = np.asarray(ratios)
     if len(r):
