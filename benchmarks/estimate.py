@@ -2,7 +2,7 @@
 
     python benchmarks/estimate.py                 # every gallery print built in prints/
     python benchmarks/estimate.py disk-r1 strip   # only these
-    python benchmarks/estimate.py --fit           # also fit MOTION_FACTOR, REGION_S, LAYER_S
+    python benchmarks/estimate.py --fit           # also fit MOTION_FACTOR, REGION_S, LAYER_S, and leave one out
 
 For each print built in prints/NAME/ (``fabkit build recipes/NAME.yaml``):
 the layer table the island check slices (regions, area, loop lengths per
@@ -18,7 +18,9 @@ largest prints take 10-15 minutes on 2 cores).
 ``--fit`` finds the three constants that make the log of fabkit's time over
 PrusaSlicer's smallest in the least-squares sense over the prints (scipy's
 ``least_squares``), and prints the table with them beside the table with
-the constants in fabkit/report/check_material.py.
+the constants in fabkit/report/check_material.py; then it fits again without
+each print in turn and gives that print's ratio, the error to expect on a
+print the constants were not fitted to.
 """
 
 from __future__ import annotations
@@ -83,6 +85,20 @@ def slice_gallery_print(name: str, timeout_s: float = 1800.0) -> dict:
     return slicer_figures(name, stl, PrintMesh(V, F), resolve_printer("fdm"), resolve_material("pla"), timeout_s)
 
 
+def gallery_estimate_s(name: str) -> float:
+    """fabkit's estimate (s) of prints/NAME/NAME.stl at the fdm profile's layer height, with the code as it is now.
+
+    The same figure the material check gives when the print is built, but
+    from the published STL, so a change to the estimate shows without a rebuild.
+    """
+    from fabkit.report.check_material import layer_times
+    from fabkit.report.limits import resolve_printer
+
+    printer = resolve_printer("fdm")
+    _, layers, skin = layer_data(ROOT / "prints" / name / f"{name}.stl", printer)
+    return float(layer_times(layers, printer["layer_mm"], printer["nozzle_mm"], skin)["time_s"].sum())
+
+
 def hours(seconds: float) -> str:
     m = int(round(seconds / 60))
     return f"{m // 60} h {m % 60:02d} min"
@@ -131,6 +147,21 @@ def fit(prints: list[dict], printer: dict, start) -> np.ndarray:
     return least_squares(residuals, np.asarray(start, dtype=np.float64), bounds=([0.5, 0.0, 0.0], [3.0, 5.0, 20.0])).x
 
 
+def leave_one_out(prints: list[dict], printer: dict, start) -> None:
+    """Fit without each print in turn and print that print's ratio: how the constants do on a print they were not fitted to."""
+    from fabkit.report.check_material import layer_times
+
+    print("\nleave one out: each print's ratio with the constants fitted on the others")
+    ratios = []
+    for i, p in enumerate(prints):
+        c = fit(prints[:i] + prints[i + 1 :], printer, start)
+        t = float(layer_times(p["layers"], printer["layer_mm"], printer["nozzle_mm"], p["skin"], tuple(c))["time_s"].sum())
+        ratios.append(t / p["slicer"]["time_s"])
+        print(f"{p['name']:20s} {ratios[-1]:6.3f}   (MOTION_FACTOR {c[0]:.3f}, REGION_S {c[1]:.3f} s, LAYER_S {c[2]:.3f} s)")
+    r = np.asarray(ratios)
+    print(f"ratio: median {np.median(r):.3f}, lowest {r.min():.3f}, highest {r.max():.3f}, rms of log {np.sqrt(np.mean(np.log(r) ** 2)):.3f}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*", help="print names (default: every gallery print built in prints/)")
@@ -162,6 +193,8 @@ def main(argv=None) -> int:
     if args.fit and prints:
         c = fit(prints, printer, current)
         table(prints, tuple(c), printer, f"fitted: MOTION_FACTOR {c[0]:.3f}, REGION_S {c[1]:.3f} s, LAYER_S {c[2]:.3f} s")
+        if len(prints) > 3:
+            leave_one_out(prints, printer, current)
     return 0
 
 

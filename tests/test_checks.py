@@ -223,7 +223,7 @@ def test_island_regions_in_holes_and_among_many():
     np.testing.assert_allclose(out[0].bounds(), posts[137].bounds(), atol=1e-9)
 
 
-def test_region_layers_count_every_post_in_every_layer():
+def test_region_layers_count_every_post_in_every_layer(monkeypatch):
     from fabkit.meshops import manifold as m3
 
     from fabkit.report.check_material import REGION_S
@@ -239,7 +239,11 @@ def test_region_layers_count_every_post_in_every_layer():
     est = checks["material"]["estimate"]
     assert est["region_layers"] == 2525
     # every region costs its travel in every layer: the same layers as one region each cost 2425 fewer
+    # (with no shortest layer time, which would absorb part of the difference in these short layers)
+    import fabkit.report.check_material as cm
     from fabkit.report.check_material import layer_times
+
+    monkeypatch.setattr(cm, "MIN_LAYER_S", 0.0)
 
     table = run.marks["layers"]
     alone = table.copy()

@@ -58,10 +58,14 @@ INFILL_MM_S = 80.0
 FIRST_LAYER_MM_S = 30.0
 MIN_LAYER_S = 5.0
 
-#: Fitted to PrusaSlicer's estimates of the gallery at 0.2 mm (benchmarks/estimate.py --fit).
-MOTION_FACTOR = 1.3
-REGION_S = 0.3
-LAYER_S = 1.0
+#: Fitted to PrusaSlicer 2.5's estimates of the 17 gallery prints at 0.2 mm
+#: (benchmarks/estimate.py --fit: 1.063, 0.204 s, 0.596 s, rounded here). The
+#: same three for every print; with them the ratio to PrusaSlicer's time runs
+#: 0.96-1.07 over the gallery, and 0.95-1.07 for each print left out of the
+#: fit (benchmarks/README.md#estimate).
+MOTION_FACTOR = 1.06
+REGION_S = 0.20
+LAYER_S = 0.6
 
 RESIN_LAYER_S = 8.0
 
