@@ -13,7 +13,9 @@ and write one row of the table between the gallery markers in
 prints/README.md: faces, build time from an empty cache (the sum of the
 stages' own seconds, as the cache recorded them), print size, fabkit's
 print-time estimate and PrusaSlicer's, both for 0.2 mm layers, and the
-verdict of the checks.
+verdict of the checks. fabkit's estimate is worked out again from the
+published STL with the code as it is (what the material check gives on a
+build), so ``--table-only`` shows a change to the estimate without a rebuild.
 """
 
 from __future__ import annotations
@@ -33,15 +35,23 @@ BEGIN, END = "<!-- gallery:begin -->", "<!-- gallery:end -->"
 THUMB_PX = 360
 
 
-def stage_seconds(recipe_path: Path, cache_dir: Path) -> dict[str, float]:
-    """Each stage's own run time, as recorded in the cache when it ran."""
+def stage_seconds(recipe_path: Path, cache_dir: Path, prints_dir: Path | None = None) -> dict[str, float]:
+    """Each stage's own run time, as recorded in the cache when it ran.
+
+    The stages' keys are those of the build that published ``prints_dir/NAME``
+    (its ``.fabkit-build.json``) where there is one, so the times are of the
+    print in the table even when the code has changed since.
+    """
     from fabkit.recipe import load_recipe
     from fabkit.runner import Cache, plan
 
     cache = Cache(cache_dir)
+    record = (prints_dir / recipe_path.stem / ".fabkit-build.json") if prints_dir is not None else None
+    built = json.loads(record.read_text()).get("keys", {}) if record is not None and record.exists() else {}
     out = {}
     for p in plan(load_recipe(recipe_path), cache):
-        meta = cache.meta(p.name, p.key) if p.key else None
+        key = built.get(p.name, p.key)
+        meta = cache.meta(p.name, key) if key else None
         if meta is not None:
             out[p.name] = float(meta.get("seconds", 0.0))
     return out
@@ -79,8 +89,17 @@ def row(name: str, prints: Path, seconds: dict[str, float]) -> str:
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {hours((checks.get('material') or {}).get('estimate', {}).get('time_s'))} | {_slicer_cell(name, prints, slicer)} | {verdict} |"
+        f"| {hours(_estimate_s(name, prints, checks))} | {_slicer_cell(name, prints, slicer)} | {verdict} |"
     )
+
+
+def _estimate_s(name: str, prints: Path, checks: dict) -> float | None:
+    """fabkit's estimate for this STL with the current code (benchmarks/estimate.py), else the report's material check."""
+    if (prints / name / f"{name}.stl").exists() and prints == ROOT / "prints":
+        from estimate import gallery_estimate_s
+
+        return gallery_estimate_s(name)
+    return (checks.get("material") or {}).get("estimate", {}).get("time_s")
 
 
 def _slicer_cell(name: str, prints: Path, slicer: dict) -> str:
@@ -160,12 +179,20 @@ def main(argv=None) -> int:
         png = prints / r.stem / "print.png"
         if png.exists():
             thumbnail(png, ROOT / "docs" / "gallery" / f"{r.stem}.png")
-        line = row(r.stem, prints, stage_seconds(r, cache))
+        line = row(r.stem, prints, stage_seconds(r, cache, prints))
         print(line, flush=True)
         rows.append(line)
     total = printing
     which = "" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)"
-    write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.")
+    if args.table_only:
+        import time
+
+        built = [(prints / r.stem / "report.json").stat().st_mtime for r in recipes if (prints / r.stem / "report.json").exists()]
+        span = " to ".join(dict.fromkeys(time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(t)) for t in (min(built), max(built)))) if built else "n/a"
+        header = f"Tabulated by `python benchmarks/gallery.py --table-only` on {machine()}{which}, from the prints built {span}."
+    else:
+        header = f"Built by `python benchmarks/gallery.py` on {machine()}{which}."
+    write_table(rows, prints / "README.md", header)
     return 0
 
 
