@@ -261,7 +261,8 @@ def test_no_hint_proposes_what_the_recipe_already_says():
     overhang = hint_for("overhang", held)
     assert "support.supports" not in overhang and "support.orient" not in overhang
     assert "support.spacing_mm (now 6 mm)" in overhang
-    assert hint_for("islands", held) is None  # nothing left to propose
+    assert hint_for("islands", held) == "a smaller support.spacing_mm (now 6 mm)"  # the one thing left to try
+    assert "spacing" not in hint_for("islands", bare)
     assert "support.base: plate" not in (hint_for("stability", held) or "")
     assert "support.base: plate" in hint_for("stability", bare) and "foot_diameter" in hint_for("stability", bare)
     # a check that named its own hint keeps it; the others get the table's

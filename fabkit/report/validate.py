@@ -30,7 +30,11 @@ RECIPE_HINTS: dict[str, list[tuple[str, str]]] = {
         ("support.spacing_mm", "a smaller support.spacing_mm"),
         ("support.orient", "support.orient: auto"),
     ],
-    "islands": [("support.supports", "support.supports: auto"), ("support.orient", "support.orient: auto")],
+    "islands": [
+        ("support.supports", "support.supports: auto"),
+        ("support.spacing_mm", "a smaller support.spacing_mm"),
+        ("support.orient", "support.orient: auto"),
+    ],
     "fit": [("thicken.size_mm", "lower thicken.size_mm, or set validate.printer.bed_mm to your bed")],
     "stability": [("support.base", "support.base: plate"), ("support.foot_diameter_mm", "a wider support.foot_diameter_mm")],
     "fidelity": [("embed.tolerance", "lower embed.tolerance.rms, raise embed.max_iterations or embed.time_limit_s")],

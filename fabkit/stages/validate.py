@@ -16,7 +16,7 @@ from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.stages._section import SectionModel
 
-VERSION = 6
+VERSION = 7
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
