@@ -4,15 +4,22 @@
     python benchmarks/gallery.py disk-r1 strip    # only these recipes
     python benchmarks/gallery.py --table-only     # rewrite the table from the last builds
 
-For each recipe: build it (the cache makes a rebuild cheap), copy a small
-render of the print to docs/gallery/NAME.png and write one row of the table
-between the gallery markers in prints/README.md: faces, build time from an
-empty cache (the sum of the stages' own seconds, as the cache recorded them),
-print size, the verdict, and what PrusaSlicer makes of the print three ways,
-from the last run of ``python benchmarks/supports.py`` (benchmarks/supports.json):
-with fabkit's supports, bare, and bare with the slicer's own supports. A recipe
-that run has not measured is sliced by validate instead
-(``--set validate.slicer=prusaslicer``, which reruns only that stage).
+For each recipe: build it (the cache makes a rebuild cheap), slice the print
+with PrusaSlicer as ``benchmarks/estimate.py`` does (validate's own slicing,
+its default settings at the printer's 0.2 mm layers, up to ``--timeout``
+seconds; kept in its cache with the STL's sha256, so an unchanged print is
+not sliced again), copy a small render of the print to docs/gallery/NAME.png
+and write one row of the table between the gallery markers in
+prints/README.md: faces, build time from an empty cache (the sum of the
+stages' own seconds, as the cache recorded them), print size, fabkit's
+print-time estimate and PrusaSlicer's, both for 0.2 mm layers, what
+PrusaSlicer makes of the print three ways, from the last run of
+``python benchmarks/supports.py`` (benchmarks/supports.json, its own default
+profile): with fabkit's supports, bare, and bare with the slicer's own
+supports ("not sliced" for a recipe that run has not measured), and the
+verdict of the checks. fabkit's estimate is worked out again from the
+published STL with the code as it is (what the material check gives on a
+build), so ``--table-only`` shows a change to the estimate without a rebuild.
 """
 
 from __future__ import annotations
@@ -32,15 +39,23 @@ BEGIN, END = "<!-- gallery:begin -->", "<!-- gallery:end -->"
 THUMB_PX = 360
 
 
-def stage_seconds(recipe_path: Path, cache_dir: Path) -> dict[str, float]:
-    """Each stage's own run time, as recorded in the cache when it ran."""
+def stage_seconds(recipe_path: Path, cache_dir: Path, prints_dir: Path | None = None) -> dict[str, float]:
+    """Each stage's own run time, as recorded in the cache when it ran.
+
+    The stages' keys are those of the build that published ``prints_dir/NAME``
+    (its ``.fabkit-build.json``) where there is one, so the times are of the
+    print in the table even when the code has changed since.
+    """
     from fabkit.recipe import load_recipe
     from fabkit.runner import Cache, plan
 
     cache = Cache(cache_dir)
+    record = (prints_dir / recipe_path.stem / ".fabkit-build.json") if prints_dir is not None else None
+    built = json.loads(record.read_text()).get("keys", {}) if record is not None and record.exists() else {}
     out = {}
     for p in plan(load_recipe(recipe_path), cache):
-        meta = cache.meta(p.name, p.key) if p.key else None
+        key = built.get(p.name, p.key)
+        meta = cache.meta(p.name, key) if key else None
         if meta is not None:
             out[p.name] = float(meta.get("seconds", 0.0))
     return out
@@ -82,31 +97,45 @@ def row(name: str, prints: Path, seconds: dict[str, float], measured: dict | Non
     checks = {c["name"]: c for c in report["checks"]}
     slicer = checks.get("slicer", {})
     ext = report["print"]["extents_mm"]
-    # a slicer that ran out of time says nothing about the print: it is reported as such, not as a failed check
-    timed_out = "longer than" in str(slicer.get("slicer", {}).get("error", ""))
-    checks_run = [c for c in report["checks"] if not (c["name"] == "slicer" and timed_out)]
-    warn = [c["name"] for c in checks_run if c["status"] == "warn"]
-    fail = [c["name"] for c in checks_run if c["status"] == "fail"]
+    warn = [c["name"] for c in report["checks"] if c["status"] == "warn"]
+    fail = [c["name"] for c in report["checks"] if c["status"] == "fail"]
     verdict = "fail: " + ", ".join(fail) if fail else ("pass" + (f" (warn: {', '.join(warn)})" if warn else ""))
     total = sum(seconds.values())
     embed = seconds.get("embed", 0.0)
-    if measured:
-        sliced = " | ".join(_sliced(measured.get(v)) for v in ("fabkit", "bare", "slicer"))
-    else:
-        sliced = f"{_slicer_cell(slicer, timed_out)} | not sliced | not sliced"
+    # supports.py's three ways (its own profile); PrusaSlicer at 0.2 mm is the column beside fabkit's estimate
+    sliced = " | ".join(_sliced((measured or {}).get(v)) for v in ("fabkit", "bare", "slicer"))
     return (
         f"| ![{name}](../docs/gallery/{name}.png) | `{name}` | {report['surface']['faces']:,} | {report['print']['faces']:,} "
         f"| {total:.0f} s ({embed:.{0 if embed >= 1 else 1}f} s embed) | {ext[0]:.0f} × {ext[1]:.0f} × {ext[2]:.0f} mm "
-        f"| {sliced} | {verdict} |"
+        f"| {hours(_estimate_s(name, prints, checks))} | {_slicer_cell(name, prints, slicer)} | {sliced} | {verdict} |"
     )
 
 
-def _slicer_cell(slicer: dict, timed_out: bool) -> str:
-    if not slicer or slicer.get("status") == "not checked":
-        return "not sliced"
-    if timed_out:
-        return "did not finish in " + slicer["slicer"]["error"].split("longer than ")[-1]
-    return hours(slicer.get("value"))
+def _estimate_s(name: str, prints: Path, checks: dict) -> float | None:
+    """fabkit's estimate for this STL with the current code (benchmarks/estimate.py), else the report's material check."""
+    if (prints / name / f"{name}.stl").exists() and prints == ROOT / "prints":
+        from estimate import gallery_estimate_s
+
+        return gallery_estimate_s(name)
+    return (checks.get("material") or {}).get("estimate", {}).get("time_s")
+
+
+def _slicer_cell(name: str, prints: Path, slicer: dict) -> str:
+    """PrusaSlicer's time for this STL: benchmarks/estimate.py's slicing, else the report's slicer check."""
+    import hashlib
+
+    cache = ROOT / ".fabkit-cache" / "estimate" / f"{name}.json"
+    stl = prints / name / f"{name}.stl"
+    if cache.exists() and stl.exists():
+        kept = json.loads(cache.read_text())
+        if kept.get("sha256") == hashlib.sha256(stl.read_bytes()).hexdigest():
+            if kept.get("ok") and kept.get("time_s") is not None:
+                return hours(kept["time_s"])
+            if kept.get("timed_out"):
+                return f"did not finish in {kept['timeout_s']:.0f} s"
+    if slicer.get("status") in ("pass", "warn") and slicer.get("value") is not None:
+        return hours(slicer["value"])
+    return "not sliced"
 
 
 def write_table(rows: list[str], readme: Path, header: str) -> None:
@@ -118,8 +147,9 @@ def write_table(rows: list[str], readme: Path, header: str) -> None:
             header,
             "",
             "| print | recipe | surface faces | print faces | build (empty cache) | size "
+            "| fabkit's time estimate (0.2 mm layers) | PrusaSlicer's (0.2 mm layers) "
             "| PrusaSlicer: with fabkit's supports | bare | bare, slicer's supports | checks |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
             *rows,
             "",
             END,
@@ -137,6 +167,7 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="recipe names (default: every recipe in recipes/)")
     ap.add_argument("--table-only", action="store_true", help="do not build; tabulate the last builds")
     ap.add_argument("-j", "--jobs", type=int, default=2, help="recipes built at once (default 2)")
+    ap.add_argument("--timeout", type=float, default=1800.0, help="seconds PrusaSlicer may take per print (default 1800)")
     args = ap.parse_args(argv)
 
     from fabkit.runner import build_many
@@ -151,18 +182,16 @@ def main(argv=None) -> int:
     cache, prints = ROOT / ".fabkit-cache", ROOT / "prints"
     measured = json.loads(SUPPORTS.read_text()).get("prints", {}) if SUPPORTS.exists() else {}
     if not args.table_only:
-        # the default build, then the prints that built and supports.py has not measured sliced (only validate reruns)
-        todo = recipes
-        for overrides in ([], ["validate.slicer=prusaslicer"]):
-            if overrides:
-                todo = [r for r in todo if r.stem not in measured]
-            if not todo:
-                break
-            print(f"== building {len(todo)} recipes{' with the slicer' if overrides else ''}, {args.jobs} at a time", flush=True)
-            results = build_many([str(r) for r in todo], args.jobs, overrides=overrides, cache_dir=cache, prints_dir=prints)
-            for r, result in zip(todo, results):
-                print(f"{r.stem}: {'ok' if result.ok else 'FAILED: ' + str(result.error)}", flush=True)
-            todo = [r for r, result in zip(todo, results) if result.ok]
+        print(f"== building {len(recipes)} recipes, {args.jobs} at a time", flush=True)
+        results = build_many([str(r) for r in recipes], args.jobs, cache_dir=cache, prints_dir=prints)
+        for r, result in zip(recipes, results):
+            print(f"{r.stem}: {'ok' if result.ok else 'FAILED: ' + str(result.error)}", flush=True)
+        from estimate import slice_gallery_print
+
+        for r in recipes:
+            if (prints / r.stem / f"{r.stem}.stl").exists():
+                res = slice_gallery_print(r.stem, args.timeout)
+                print(f"{r.stem}: PrusaSlicer {hours(res.get('time_s')) if res.get('ok') else res.get('error')}", flush=True)
     rows = []
     for r in recipes:
         if not (prints / r.stem / "report.json").exists():
@@ -171,7 +200,7 @@ def main(argv=None) -> int:
         png = prints / r.stem / "print.png"
         if png.exists():
             thumbnail(png, ROOT / "docs" / "gallery" / f"{r.stem}.png")
-        line = row(r.stem, prints, stage_seconds(r, cache), measured.get(r.stem))
+        line = row(r.stem, prints, stage_seconds(r, cache, prints), measured.get(r.stem))
         print(line, flush=True)
         rows.append(line)
     total = printing
@@ -180,12 +209,21 @@ def main(argv=None) -> int:
     if measured:
         saved = json.loads(SUPPORTS.read_text())
         sliced = (
-            f" The three PrusaSlicer columns (estimated time, filament) are from `python benchmarks/supports.py`: "
+            f" The three PrusaSlicer columns after the two time estimates (estimated time, filament) are from "
+            "`python benchmarks/supports.py`: "
             f"PrusaSlicer {saved.get('prusaslicer', '?')} with its own default profile (0.3 mm layers), "
             "the print with fabkit's supports, the same recipe with `support.supports: none`, and that bare print with "
             "`--support-material --support-material-auto`."
         )
-    write_table(rows, prints / "README.md", f"Built by `python benchmarks/gallery.py` on {machine()}{which}.{sliced}")
+    if args.table_only:
+        import time
+
+        built = [(prints / r.stem / "report.json").stat().st_mtime for r in recipes if (prints / r.stem / "report.json").exists()]
+        span = " to ".join(dict.fromkeys(time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(t)) for t in (min(built), max(built)))) if built else "n/a"
+        header = f"Tabulated by `python benchmarks/gallery.py --table-only` on {machine()}{which}, from the prints built {span}."
+    else:
+        header = f"Built by `python benchmarks/gallery.py` on {machine()}{which}."
+    write_table(rows, prints / "README.md", header + sliced)
     return 0
 
 

@@ -60,6 +60,9 @@ SLICER_NOTES = {
     "none": "; switch supports on in the slicer (support.supports is 'none')",
 }
 
+#: Checks that, with ``supports_in_slicer``, count what the slicer's supports stand on (``slicer_supports=True``).
+SLICER_STANDS = ("stability",)
+
 
 def run_checks(
     pm: PrintMesh,
@@ -84,8 +87,9 @@ def run_checks(
     progress : fabkit.progress.Progress, optional
     supports_in_slicer : bool or str
         The print leaves supports to the slicer: overhangs and islands then
-        warn, naming the slicer setting. A str is the recipe's
-        ``support.supports`` (``"slicer"`` or ``"none"``); True is ``"none"``.
+        warn, naming the slicer setting, and stability counts the footprint
+        of the slicer's supports. A str is the recipe's ``support.supports``
+        (``"slicer"`` or ``"none"``); True is ``"none"``.
     handoff : dict, optional
         ``support.supports: slicer``: the PrusaSlicer settings the 3MF carries
         (:func:`fabkit.io.slicer_config.handoff_settings`). The warnings say
@@ -99,18 +103,18 @@ def run_checks(
     for i, (name, fn) in enumerate(steps):
         if progress is not None:
             progress.update(f"check {name}", fraction=i / (len(steps) + 1))
-        found = fn(pm, printer)
+        found = fn(pm, printer, slicer_supports=True) if supports_in_slicer and name in SLICER_STANDS else fn(pm, printer)
         if supports_in_slicer and name in SLICER_SUPPORTED and found.entry["status"] == "fail":
             found.entry["status"] = "warn"
             found.entry["message"] += note
         checks.append(found.entry)
         marks.update(found.marks)
-    region_layers = marks.get("region_layers")
-    checks.append(check_material(pm, printer, material, region_layers).entry)
+    region_layers, layers = marks.get("region_layers"), marks.get("layers")
+    checks.append(check_material(pm, printer, material, region_layers, layers).entry)
     if slicer != "none":
         if slicer not in SLICERS:
             raise ValueError(f"unknown slicer {slicer!r}; expected 'none' or one of {sorted(SLICERS)}")
         if progress is not None:
             progress.update(f"slicing with {slicer}", fraction=len(steps) / (len(steps) + 1))
-        checks.append(SLICERS[slicer](pm, printer, material, region_layers, handoff=handoff).entry)
+        checks.append(SLICERS[slicer](pm, printer, material, region_layers, layers, handoff=handoff).entry)
     return CheckRun(checks=checks, marks=marks)
