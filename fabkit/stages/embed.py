@@ -26,7 +26,7 @@ from pydantic import Field
 
 from fabkit.stages._section import SectionModel
 
-VERSION = 5
+VERSION = 6
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
