@@ -188,6 +188,7 @@ def test_default_embedding_of_a_disk_is_good_and_reports_itself():
     assert e.info["min_clearance_mm"] is not None and e.info["min_clearance_mm"] > 0
 
 
+@pytest.mark.slow  # the paper's fixed-step solvers take seconds each
 @pytest.mark.parametrize("solver", ["gradient_descent", "dynamics", "lbfgs"])
 def test_paper_solvers_reduce_the_residual(solver):
     m = generate(disk.Section(radius=0.8, edge_length=0.15))

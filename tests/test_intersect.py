@@ -239,6 +239,7 @@ def _sliver_plate(k=200, radius=40.0, height=2.0):
     return V, np.array(F, np.int64)
 
 
+@pytest.mark.slow  # about 5 s
 def test_long_thin_faces_beside_a_fine_sheet():
     # A plate of long slivers under a fine sheet, and a spike through both:
     # the broad phase must give exactly the overlapping boxes (it used to

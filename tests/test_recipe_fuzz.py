@@ -1,5 +1,6 @@
 """Any YAML at all gives a recipe or one clear RecipeError, never another exception."""
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -50,6 +51,7 @@ def _load(tmp_path, text):
     return recipe
 
 
+@pytest.mark.slow  # 150 random recipes, about 5 s
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=recipes)
 def test_structured_yaml(tmp_path, data):

@@ -41,6 +41,7 @@ def _scene(pieces):
     return Solid(*m3.to_arrays(m3.union(parts), precision="float32"))
 
 
+@pytest.mark.slow  # forty random scenes through the support stage, about 10 s
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(piece, min_size=1, max_size=4), st.sampled_from(["plate", "rim", "pedestal"]))
 def test_any_scene_becomes_one_clean_body(pieces, base):
