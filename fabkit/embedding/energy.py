@@ -196,6 +196,26 @@ def vertex_areas(n: int, faces: np.ndarray, rest_edge_of_face: np.ndarray, curva
     return out
 
 
+def _unit_normals(x: np.ndarray, faces: np.ndarray, eps: float):
+    """Edge vectors ``u = b - a``, ``v = c - a``, ``s = sqrt(|N|^2 + eps^2)`` and ``n = N / s`` of every face (``N = u x v``)."""
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    u, v = b - a, c - a
+    N = cross(u, v)
+    norm = np.sqrt(np.einsum("ij,ij->i", N, N) + eps**2)
+    return u, v, norm, N / norm[:, None]
+
+
+def _through_normals(u: np.ndarray, v: np.ndarray, norm: np.ndarray, nrm: np.ndarray, dn: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per-face gradients at the three corners of a function of the normals, given ``dn`` = its gradient in ``n``.
+
+    Through ``n = N / s`` (``(I - n n^T) dn / s``) and ``N = u x v``.
+    """
+    gN = (dn - np.einsum("ij,ij->i", dn, nrm)[:, None] * nrm) / norm[:, None]
+    gb = cross(v, gN)
+    gc = cross(gN, u)
+    return -(gb + gc), gb, gc
+
+
 @dataclass
 class Hinge:
     """Bending at interior edges: ``w sum (1 - cos theta_e)`` over pairs of adjacent faces.
@@ -226,12 +246,8 @@ class Hinge:
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         f = self.faces
-        a, b, c = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
-        u, v = b - a, c - a
-        N = cross(u, v)
         # n = N / sqrt(|N|^2 + eps^2): the unit normal, kept smooth through degenerate faces.
-        norm = np.sqrt(np.einsum("ij,ij->i", N, N) + self.eps**2)
-        nrm = N / norm[:, None]
+        u, v, norm, nrm = _unit_normals(x, f, self.eps)
         diff = nrm[self.fa] - nrm[self.fb]
         energy = 0.5 * self.weight * float(np.einsum("ij,ij->", diff, diff))
         # dE/dn per face, then through n = N/|N| and N = u x v.
@@ -239,10 +255,7 @@ class Hinge:
         dn = np.empty((m, 3))
         for k in range(3):
             dn[:, k] = self.weight * (np.bincount(self.fa, weights=diff[:, k], minlength=m) - np.bincount(self.fb, weights=diff[:, k], minlength=m))
-        gN = (dn - np.einsum("ij,ij->i", dn, nrm)[:, None] * nrm) / norm[:, None]  # (I - n n^T) dn / s
-        gb = cross(v, gN)
-        gc = cross(gN, u)
-        ga = -(gb + gc)
+        ga, gb, gc = _through_normals(u, v, norm, nrm, dn)
         n = len(x)
         grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)
         return energy, grad
@@ -297,14 +310,11 @@ class Steepness:
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         f = self.faces
-        a, b, cc = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
-        u, v = b - a, cc - a
-        N = cross(u, v)
-        norm = np.sqrt(np.einsum("ij,ij->i", N, N) + self.eps**2)
-        nz = N[:, 2] / norm
+        u, v, norm, nrm = _unit_normals(x, f, self.eps)
+        nz = nrm[:, 2]
         p = np.maximum(nz * nz - self.c * self.c, 0.0)
         if self.band > 0:
-            t = np.clip(((a[:, 2] + b[:, 2] + cc[:, 2]) / 3.0 - self.floor) / self.band, 0.0, 1.0)
+            t = np.clip((x[f, 2].mean(axis=1) - self.floor) / self.band, 0.0, 1.0)
             s = t * t * (3.0 - 2.0 * t)  # smoothstep
             ds = np.where((t > 0) & (t < 1), 6.0 * t * (1.0 - t) / self.band, 0.0)
         else:
@@ -312,13 +322,9 @@ class Steepness:
         wa = self.weight * self.area
         energy = 0.5 * dot(wa * s, p * p)
         dnz = wa * s * p * 2.0 * nz  # dE/dn_z
-        nrm = N / norm[:, None]
-        dn = np.zeros_like(N)
+        dn = np.zeros_like(nrm)
         dn[:, 2] = dnz
-        gN = (dn - (dnz * nrm[:, 2])[:, None] * nrm) / norm[:, None]
-        gb = cross(v, gN)
-        gc = cross(gN, u)
-        ga = -(gb + gc)
+        ga, gb, gc = _through_normals(u, v, norm, nrm, dn)
         dz = 0.5 * wa * p * p * ds / 3.0  # through the centroid's height
         for g in (ga, gb, gc):
             g[:, 2] += dz
