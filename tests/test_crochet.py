@@ -17,27 +17,28 @@ def test_disk_radius_2_rounds_are_the_circles_2_pi_sinh_r():
     """The issue's disk: radius 2 at 30 mm per unit, 5 mm stitches and rows."""
     p = plan(disk.Section(radius=2.0), scale_mm=30, stitch_mm=5, row_mm=5)
     assert len(p.rounds) == 12
-    r = 2.0 * np.arange(1, 13) / 12  # the top of round k lies k rows (1/6 unit) from the centre
+    r = 2.0 * (np.arange(1, 13) - 0.5) / 12  # the middle of round k lies k - 1/2 rows (1/6 unit) from the centre
     np.testing.assert_array_equal(p.rounds, np.rint(2 * np.pi * np.sinh(r) * 30 / 5))
-    last = 2 * np.pi * np.sinh(2.0) * 30 / 5  # 136.7
+    last = 2 * np.pi * np.sinh(2.0) * 30 / 5  # 136.7, the boundary circle
     assert abs(p.rounds[-1] - last) <= 0.1 * last
-    assert p.rounds[0] == 6  # a magic ring of 6, as a flat circle starts
+    assert p.rounds[0] == 3  # 2 pi x 2.5 mm in the magic ring
     assert p.total_stitches == sum(p.rounds)
+    area = 2 * np.pi * (np.cosh(2.0) - 1) * 30**2 / 5**2  # 624.6 stitch areas
+    assert abs(p.total_stitches - area) <= 0.1 * area
 
 
 def test_disk_fabric_area_is_2_pi_cosh_r_minus_1():
-    """Each round is a band of trapezoid stitches; their areas add up to the disk's."""
+    """Every stitch covers one stitch area; they add up to the disk's area (the midpoint rule)."""
     for radius in (1.0, 2.0, 3.0):
         p = plan(disk.Section(radius=radius), scale_mm=30, stitch_mm=5, row_mm=5)
         exact = 2 * np.pi * (np.cosh(radius) - 1) * 30**2
         np.testing.assert_allclose(p.fabric_area_mm2, exact, rtol=0.01)
-        # the stitches counted exceed the area in stitch squares by half the last round (their tops)
-        np.testing.assert_allclose(p.total_stitches - p.rounds[-1] / 2, exact / 25, rtol=0.01)
+        np.testing.assert_allclose(p.total_stitches, exact / 25, rtol=0.01)
 
 
 def test_flat_and_spherical_disks_follow_2_pi_r_and_2_pi_sin_r():
     flat = plan(disk.Section(radius=2.0, curvature=0), scale_mm=30, stitch_mm=5, row_mm=5)
-    np.testing.assert_array_equal(flat.rounds, np.rint(2 * np.pi * 2.0 * np.arange(1, 13) / 12 * 6))
+    np.testing.assert_array_equal(flat.rounds, np.rint(2 * np.pi * 2.0 * (np.arange(1, 13) - 0.5) / 12 * 6))
     cap = plan(disk.Section(radius=2.5, curvature=1), scale_mm=30, stitch_mm=5, row_mm=5)
     r = cap.distances
     np.testing.assert_array_equal(cap.rounds, np.maximum(3, np.rint(2 * np.pi * np.sin(r) * 6)))
@@ -49,7 +50,7 @@ def test_pseudosphere_rounds_are_horocycles_from_the_narrow_end():
     n = len(p.rounds)
     assert n == round(np.log(8.0) * 30 / 5)
     y = 4.0 * np.exp(-p.distances)
-    np.testing.assert_allclose(y[-1], 0.5)
+    np.testing.assert_allclose(4.0 * np.exp(-(p.distances[-1] + np.log(8.0) / (2 * n))), 0.5)  # the last top: y_min
     np.testing.assert_array_equal(p.rounds, np.rint(2 * np.pi / y * 30 / 5))
     assert p.foundation == round(2 * np.pi / 4.0 * 6)
     np.testing.assert_allclose(p.fabric_area_mm2, 2 * np.pi * (1 / 0.5 - 1 / 4.0) * 900, rtol=0.01)
@@ -58,14 +59,14 @@ def test_pseudosphere_rounds_are_horocycles_from_the_narrow_end():
 def test_strip_and_cylinder_rows_are_equidistant_curves_on_both_sides():
     s = plan(strip.Section(length=4.0, width=1.0), scale_mm=30, stitch_mm=5, row_mm=5)
     assert s.geometry.sides == 2 and len(s.rounds) == 2 * 6
-    d = np.arange(1, 7) / 6
+    d = (np.arange(1, 7) - 0.5) / 6
     np.testing.assert_array_equal(s.rounds[:6], np.rint(4.0 * np.cosh(d) * 6))
     assert s.rounds[:6] == s.rounds[6:]
     assert s.foundation == 24
     np.testing.assert_allclose(s.fabric_area_mm2, 2 * 4.0 * np.sinh(1.0) * 900, rtol=0.01)
     c = plan(cylinder.Section(core_length=3.0, width=0.5), scale_mm=30, stitch_mm=5, row_mm=5)
     assert c.geometry.closed and c.foundation == 18
-    np.testing.assert_array_equal(c.rounds[:3], np.rint(3.0 * np.cosh(np.arange(1, 4) / 6) * 6))
+    np.testing.assert_array_equal(c.rounds[:3], np.rint(3.0 * np.cosh((np.arange(1, 4) - 0.5) / 6) * 6))
 
 
 def test_annulus_starts_from_a_chain_ring_of_the_inner_circle():
@@ -77,7 +78,7 @@ def test_annulus_starts_from_a_chain_ring_of_the_inner_circle():
 def test_the_row_height_keeps_the_last_round_on_the_boundary():
     p = plan(disk.Section(radius=1.0), scale_mm=33, stitch_mm=5, row_mm=5)
     assert len(p.rounds) == round(33 / 5)
-    np.testing.assert_allclose(p.distances[-1], 1.0)
+    np.testing.assert_allclose(p.distances[-1] + 0.5 / len(p.rounds), 1.0)  # its top, half a row up
     np.testing.assert_allclose(p.row_height_mm, 33 / len(p.rounds))
 
 
@@ -158,7 +159,7 @@ def test_make_crochet_builds_the_pattern_alone_and_reruns_only_it(tmp_path):
     assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
     report = json.loads((out / "report.json").read_text())
     assert pdf_page_count(pdf) == report["crochet"]["pages"] >= 1
-    assert report["crochet"]["rounds"] == np.rint(2 * np.pi * np.sinh(np.arange(1, 7) / 6) * 6).astype(int).tolist()
+    assert report["crochet"]["rounds"] == np.rint(2 * np.pi * np.sinh((np.arange(1, 7) - 0.5) / 6) * 6).astype(int).tolist()
     assert report["crochet"]["total_stitches"] == sum(report["crochet"]["rounds"])
     assert report["make"] == ["crochet"] and report["ok"] is True
     text = (out / "cdisk-crochet.txt").read_text()

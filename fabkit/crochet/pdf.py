@@ -63,18 +63,18 @@ def _layout(paragraphs, page_mm: tuple[float, float]) -> list[list[tuple[str, st
 
 
 def _chart(fig, box, pattern: Pattern) -> None:
-    """Bars: stitches per round; line: the exact length of each round's top curve / stitch width."""
+    """Bars: stitches per round, over the rows they span; line: the exact length of the curve / stitch width."""
     ax = fig.add_axes(box)
     n = len(pattern.counts)
     k = np.arange(1, n + 1)
-    ax.bar(k, pattern.counts, color="#9ecae1", width=0.8, label="stitches in the round")
+    ax.bar(k - 0.5, pattern.counts, color="#9ecae1", width=0.8, label="stitches in the round")
     fine = np.linspace(0.0, pattern.geometry.distance, 200)
     exact = np.asarray(pattern.geometry.length_at(fine)) * pattern.scale_mm / pattern.stitch_mm
     ax.plot(fine / pattern.geometry.distance * n, exact, color="#08519c", lw=1.2, label="exact length of the curve / stitch width")
-    ax.set_xlabel("round (its top lies at round x row height from the start)", fontsize=7)
+    ax.set_xlabel("rows from the start (round k spans k - 1 to k; it has the length at its middle)", fontsize=7)
     ax.set_ylabel("stitches", fontsize=7)
     ax.tick_params(labelsize=7)
-    ax.set_xlim(0, n + 0.7)
+    ax.set_xlim(0, n + 0.2)
     ax.legend(fontsize=7, frameon=False, loc="upper left")
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)

@@ -2,11 +2,12 @@
 
 A crocheted model grows from a start curve (a disk's centre, an annulus's
 inner circle, the pseudosphere's short horocycle, a strip's or a cylinder's
-core geodesic) one round of height ``row_mm`` at a time. The top of round
-``k`` is the curve at distance ``d_k = k D / n`` from the start, where ``D``
-is the distance to the far boundary and ``n = round(D scale_mm / row_mm)``;
-its stitch count is that curve's exact length at print scale over the
-stitch width, rounded:
+core geodesic) one round of height ``row_mm`` at a time. Round ``k`` spans
+the distances ``(k-1) D / n`` to ``k D / n`` from the start, where ``D`` is
+the distance to the far boundary and ``n = round(D scale_mm / row_mm)``.
+Its stitch count is the exact length, at print scale, of the curve through
+the middle of the round, at ``d_k = (k - 1/2) D / n``, over the stitch
+width, rounded:
 
 * disk of radius R: circles, length ``2π sinh d`` (curvature -1; ``2π d``
   flat, ``2π sin d`` on the unit sphere);
@@ -15,12 +16,15 @@ stitch width, rounded:
 * strip and cylinder: the equidistant curves at distance ``d`` on each side
   of the core, ``cosh d`` times its length (1, ``cos d`` in curvature 0, +1).
 
-Why the top: each stitch's top loops are a stitch wide and the next round is
-worked into them, so the curve a round ends on is ``N_k`` stitches long.
-The round's bottom is the previous round's top, so a stitch is a trapezoid
-and the fabric's area is ``sum (N_{k-1} + N_k) / 2`` stitch areas
-(:attr:`Pattern.fabric_area_mm2`), which is what matches the region's area;
-the stitch count itself is larger by half the last round.
+Why the middle: a stitch is ``stitch_mm`` wide where a gauge swatch
+measures it, half-way up, and its top loops stretch and its base gathers
+to meet the rounds beside it. Then every stitch covers one stitch area,
+``stitch_mm x row_mm``, the stitch count times that area is the region's
+area (the midpoint rule; :attr:`Pattern.fabric_area_mm2`), and the last
+round is half a row short of the edge: ``2π sinh(R - row/2)``, not
+``2π sinh R``. A disk starts with ``2π (row/2) / stitch`` stitches in a
+magic ring, 3 when stitches are as wide as they are tall (a flat circle
+then goes 3, 9, 16, 22, ...: 6 more each round, as the usual 6, 12, 18).
 """
 
 from __future__ import annotations
@@ -140,7 +144,7 @@ class Pattern:
     foundation : int
         Chains of the start (0 for a magic ring).
     distances : (n,) float64, hyperbolic units
-        Distance of each round's top from the start (one side).
+        Distance of the middle of each round from the start (one side).
     lengths_mm : (n,) float64, mm
         Exact length of the curve at each distance, at print scale.
     counts : (n,) int64
@@ -169,9 +173,8 @@ class Pattern:
 
     @property
     def fabric_area_mm2(self) -> float:
-        """Area of the fabric, each round a band of trapezoid stitches between its bottom and top, mm^2."""
-        below = np.concatenate([[self.foundation], self.counts[:-1]])
-        return float(self.geometry.sides * np.sum(0.5 * (below + self.counts)) * self.stitch_mm * self.row_height_mm)
+        """Area of the fabric, every stitch one stitch width by one round's height, mm^2."""
+        return float(self.geometry.sides * np.sum(self.counts) * self.stitch_mm * self.row_height_mm)
 
     @property
     def size_mm(self) -> float:
@@ -201,7 +204,7 @@ def plan(surface, *, scale_mm: float, stitch_mm: float, row_mm: float) -> Patter
     """
     geo = geometry(surface)
     n = max(1, int(round(geo.distance * scale_mm / row_mm)))
-    distances = geo.distance * np.arange(1, n + 1) / n
+    distances = geo.distance * (np.arange(1, n + 1) - 0.5) / n  # the middle of each round
     lengths = np.asarray(geo.length_at(distances), np.float64) * scale_mm
     # a round of a flat sheet never closes on fewer than 3 stitches; an open row keeps at least 1
     counts = stitch_count(lengths, stitch_mm, minimum=3 if geo.closed else 1)

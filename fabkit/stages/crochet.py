@@ -20,7 +20,7 @@ from pydantic import Field
 
 from fabkit.stages._section import SectionModel
 
-VERSION = 1
+VERSION = 2
 
 
 class Section(SectionModel):
