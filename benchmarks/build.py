@@ -11,7 +11,7 @@ prints folders (``--cache`` and ``--prints``), so neither your
 1. the first build, every stage run (wall seconds, once);
 2. the second build, which runs no stage (median of ``--repeat``);
 3. ``python -c "import fabkit"``, ``python -c "import fabkit.cli,
-   fabkit.runner"`` (the modules every build loads: numpy, pydantic, click,
+   fabkit.pipeline.runner"`` (the modules every build loads: numpy, pydantic, click,
    the recipe schema), ``fabkit --version`` and a bare ``python -c pass``
    (median of ``--repeat`` each): the floors under a no-op build.
 
@@ -119,7 +119,7 @@ def main() -> None:
         t_noop, noop_times, proc2 = median_of(build, tmp, args.repeat)
         ran_again = [w[0] for w in (line.split() for line in proc2.stdout.splitlines()) if len(w) > 1 and w[0] in STAGE_NAMES and w[1] in ("ran", "rebuilt")]
         t_import, import_times, _ = median_of([sys.executable, "-c", "import fabkit"], tmp, args.repeat)
-        t_modules, modules_times, _ = median_of([sys.executable, "-c", "import fabkit.cli, fabkit.runner"], tmp, args.repeat)
+        t_modules, modules_times, _ = median_of([sys.executable, "-c", "import fabkit.cli, fabkit.pipeline.runner"], tmp, args.repeat)
         t_version, version_times, _ = median_of(fabkit + ["--version"], tmp, args.repeat)
         t_python, python_times, _ = median_of([sys.executable, "-c", "pass"], tmp, args.repeat)
 
@@ -146,7 +146,7 @@ def main() -> None:
         for label, t, ts in (
             ("fabkit build (no-op)", t_noop, noop_times),
             ('python -c "import fabkit"', t_import, import_times),
-            ('python -c "import fabkit.cli, fabkit.runner"', t_modules, modules_times),
+            ('python -c "import fabkit.cli, fabkit.pipeline.runner"', t_modules, modules_times),
             ("fabkit --version", t_version, version_times),
             ('python -c "pass"', t_python, python_times),
         ):

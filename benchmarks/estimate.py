@@ -6,10 +6,10 @@
 
 For each print built in prints/NAME/ (``fabkit build recipes/NAME.yaml``):
 the layer table the island check slices (regions, area, loop lengths per
-layer), fabkit's estimate from it (:func:`fabkit.report.check_material.estimate_print`)
+layer), fabkit's estimate from it (:func:`fabkit.report.checks.material.estimate_print`)
 and PrusaSlicer 2.5's own G-code estimate at the same layer height, the
 printer profile's (0.2 mm for fdm), as the validate stage slices it
-(:func:`fabkit.report.check_material.slice_with_prusaslicer`, PrusaSlicer's
+(:func:`fabkit.report.checks.material.slice_with_prusaslicer`, PrusaSlicer's
 defaults otherwise). PrusaSlicer's figures are kept in
 ``.fabkit-cache/estimate/NAME.json`` with the STL's sha256, so a print is
 sliced again only when it changed (``--timeout`` seconds at most each; the
@@ -18,7 +18,7 @@ largest prints take 10-15 minutes on 2 cores).
 ``--fit`` finds the three constants that make the log of fabkit's time over
 PrusaSlicer's smallest in the least-squares sense over the prints (scipy's
 ``least_squares``), and prints the table with them beside the table with
-the constants in fabkit/report/check_material.py; then it fits again without
+the constants in fabkit/report/checks/material.py; then it fits again without
 each print in turn and gives that print's ratio, the error to expect on a
 print the constants were not fitted to.
 """
@@ -43,8 +43,8 @@ from _common import machine, revision  # noqa: E402
 def layer_data(stl: Path, printer: dict):
     """The print as a PrintMesh, its layer table and its skin per layer (mm^2), as the material check makes them."""
     from fabkit.io.stl import read_stl
-    from fabkit.report.check_layers import find_islands, layer_table
-    from fabkit.report.check_material import skin_per_layer
+    from fabkit.report.checks.layers import find_islands, layer_table
+    from fabkit.report.checks.material import skin_per_layer
     from fabkit.report.meshdata import PrintMesh
 
     V, F = read_stl(stl)[:2]
@@ -58,7 +58,7 @@ def layer_data(stl: Path, printer: dict):
 
 def slicer_figures(name: str, stl: Path, pm, printer: dict, material: dict, timeout_s: float) -> dict:
     """PrusaSlicer's figures for this STL at the printer's layer height, from the cache or by slicing."""
-    from fabkit.report.check_material import slice_with_prusaslicer
+    from fabkit.report.checks.material import slice_with_prusaslicer
 
     digest = hashlib.sha256(stl.read_bytes()).hexdigest()
     cache = ROOT / ".fabkit-cache" / "estimate" / f"{name}.json"
@@ -91,7 +91,7 @@ def gallery_estimate_s(name: str) -> float:
     The same figure the material check gives when the print is built, but
     from the published STL, so a change to the estimate shows without a rebuild.
     """
-    from fabkit.report.check_material import layer_times
+    from fabkit.report.checks.material import layer_times
     from fabkit.report.limits import resolve_printer
 
     printer = resolve_printer("fdm")
@@ -106,7 +106,7 @@ def hours(seconds: float) -> str:
 
 def table(prints: list[dict], constants, printer: dict, title: str) -> list[float]:
     """Print one row per print with these constants; returns the ratios fabkit / PrusaSlicer."""
-    from fabkit.report.check_material import layer_times
+    from fabkit.report.checks.material import layer_times
 
     print(f"\n{title}")
     head = (
@@ -136,7 +136,7 @@ def fit(prints: list[dict], printer: dict, start) -> np.ndarray:
     """The (motion factor, s per region per layer, s per layer) that fit PrusaSlicer's times best (log ratios)."""
     from scipy.optimize import least_squares
 
-    from fabkit.report.check_material import layer_times
+    from fabkit.report.checks.material import layer_times
 
     def residuals(c):
         return [
@@ -149,7 +149,7 @@ def fit(prints: list[dict], printer: dict, start) -> np.ndarray:
 
 def leave_one_out(prints: list[dict], printer: dict, start) -> None:
     """Fit without each print in turn and print that print's ratio: how the constants do on a print they were not fitted to."""
-    from fabkit.report.check_material import layer_times
+    from fabkit.report.checks.material import layer_times
 
     print("\nleave one out: each print's ratio with the constants fitted on the others")
     ratios = []
@@ -170,7 +170,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from fabkit.recipe import load_recipe
-    from fabkit.report import check_material as CM
+    from fabkit.report.checks import material as CM
     from fabkit.report.limits import resolve_material, resolve_printer
 
     printer, material = resolve_printer("fdm"), resolve_material("pla")

@@ -25,10 +25,10 @@ always refined by midpoints: its plate's edges and struts stay sharp.
 
 Per size it times, as the stages call them:
 
-* ``intersect``: :func:`fabkit.fab.intersect.intersecting_pairs` on the
+* ``intersect``: :func:`fabkit.meshops.intersect.intersecting_pairs` on the
   surface at print scale (the check stage);
-* ``clearance``: :func:`fabkit.fab.clearance.clearance` up to 5 mm (the check stage);
-* ``thicken``: :func:`fabkit.fab.thicken_stage.thicken_surface`, 1.6 mm wall,
+* ``clearance``: :func:`fabkit.fab.check.clearance.clearance` up to 5 mm (the check stage);
+* ``thicken``: :func:`fabkit.fab.thicken.stage.thicken_surface`, 1.6 mm wall,
   90 mm print (the thicken stage; it runs the intersection test on the shell);
 * ``simplify``: :func:`fabkit.fab.simplify.simplify_solid` of that solid to a
   quarter of its faces (the simplify stage; it re-tests the result);
@@ -153,7 +153,7 @@ def base_surface(smallest: int, cache: Path):
     """
     from fabkit.mesh import Embedding, IntrinsicMesh
     from fabkit.recipe import load_recipe
-    from fabkit.runner import Cache, build
+    from fabkit.pipeline.runner import Cache, build
     from fabkit.surfaces import estimate_faces
 
     want = max(1500, smallest // 4)
@@ -178,7 +178,7 @@ def make_print(surface, positions):
     Returns (V (n, 3) float64 mm, F (m, 3) int64, labels (m,) int32, info).
     """
     from fabkit.fab.simplify import simplify_solid
-    from fabkit.fab.thicken_stage import thicken_surface
+    from fabkit.fab.thicken.stage import thicken_surface
     from fabkit.mesh import Embedding, Solid
     from fabkit.progress import NullProgress
     from fabkit.recipe import load_recipe
@@ -253,11 +253,11 @@ def main() -> None:
     sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else ([5000, 20000] if args.quick else [50000, 200000, 800000])
     only = set(args.only.split(","))
 
-    from fabkit.fab.clearance import clearance
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.scale import scale_mm
+    from fabkit.fab.check.clearance import clearance
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.meshops.scale import scale_mm
     from fabkit.fab.simplify import simplify_solid
-    from fabkit.fab.thicken_stage import thicken_surface
+    from fabkit.fab.thicken.stage import thicken_surface
     from fabkit.mesh import Embedding
 
     def reps(n: int) -> int:

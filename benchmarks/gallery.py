@@ -47,7 +47,7 @@ def stage_seconds(recipe_path: Path, cache_dir: Path, prints_dir: Path | None = 
     print in the table even when the code has changed since.
     """
     from fabkit.recipe import load_recipe
-    from fabkit.runner import Cache, plan
+    from fabkit.pipeline.runner import Cache, plan
 
     cache = Cache(cache_dir)
     record = (prints_dir / recipe_path.stem / ".fabkit-build.json") if prints_dir is not None else None
@@ -170,7 +170,7 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds PrusaSlicer may take per print (default 1800)")
     args = ap.parse_args(argv)
 
-    from fabkit.runner import build_many
+    from fabkit.pipeline.runner import build_many
 
     from fabkit.recipe import load_recipe
 

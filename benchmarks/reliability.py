@@ -138,7 +138,7 @@ def scratch_project(root: Path) -> None:
     import numpy as np
 
     from fabkit.io.stl import stl_bytes
-    from fabkit.report import specimens
+    import specimens
     from tests.conftest import TINY_PSEUDOSPHERE
 
     (root / "tiny.yaml").write_text(TINY_PSEUDOSPHERE)

@@ -87,7 +87,7 @@ def slice_stl(stl: Path, slicer_supports: bool) -> dict:
 
 def build_variants(recipes: list[Path], jobs: int, workdir: Path) -> dict[str, dict[str, Path]]:
     """The published STL of each recipe, with fabkit's supports and bare."""
-    from fabkit.runner import build_many
+    from fabkit.pipeline.runner import build_many
 
     cache = ROOT / ".fabkit-cache"
     out: dict[str, dict[str, Path]] = {r.stem: {} for r in recipes}

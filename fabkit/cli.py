@@ -1,4 +1,4 @@
-"""The ``fabkit`` command line: parses, calls :mod:`fabkit.runner` / :mod:`fabkit.checkfile`, prints, exits."""
+"""The ``fabkit`` command line: parses, calls :mod:`fabkit.pipeline.runner` / :mod:`fabkit.checkfile`, prints, exits."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def cli() -> None:
 def _quiet_numerics() -> None:
     """numpy's RuntimeWarnings (overflow, invalid value) say nothing a user can act on; FABKIT_DEBUG=1 shows them.
 
-    The processes of ``-j`` take the same filters (:func:`fabkit.runner.build_many`).
+    The processes of ``-j`` take the same filters (:func:`fabkit.pipeline.runner.build_many`).
     """
     if os.environ.get("FABKIT_DEBUG"):
         return
@@ -91,7 +91,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
     Only the stages whose inputs changed rerun; the rest come from the cache.
     """
     from fabkit.progress import LiveProgress
-    from fabkit.runner import build_guarded, build_many
+    from fabkit.pipeline.runner import build_guarded, build_many
 
     console = _console(quiet)
     live = console.is_terminal and not quiet
@@ -99,7 +99,7 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
     def progress_factory(name):
         if live:
             return LiveProgress(console, f"{name:9s}")
-        from fabkit.runner import _NullCtx
+        from fabkit.pipeline.runner import _NullCtx
 
         return _NullCtx()
 
@@ -182,7 +182,7 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
     import yaml
 
     from fabkit.errors import FabkitError
-    from fabkit.yamlload import load_yaml
+    from fabkit.io.yamlload import load_yaml
 
     printer = {}
     for item in overrides:
@@ -225,7 +225,7 @@ def list_recipes() -> None:
     import yaml
 
     from fabkit.errors import FabkitError
-    from fabkit.yamlload import load_yaml
+    from fabkit.io.yamlload import load_yaml
 
     paths = recipe_paths()
     if not paths:
@@ -260,10 +260,10 @@ def clean(name, cache_dir, prints_dir) -> None:
     Only a folder holding fabkit's build record is removed; files in it that
     fabkit did not write are kept. Anything else is refused (exit 2).
     """
-    from fabkit import printfolder
+    from fabkit.pipeline import printfolder
     from fabkit.errors import FabkitError
-    from fabkit.runner import PRINTS_DIR
-    from fabkit.runner import clean as run_clean
+    from fabkit.pipeline.runner import PRINTS_DIR
+    from fabkit.pipeline.runner import clean as run_clean
 
     try:
         removed = run_clean(name, cache_dir=cache_dir, prints_dir=prints_dir)

@@ -2,7 +2,7 @@
 
 A recipe is a YAML file with one section per stage (see the README's recipe
 reference). :func:`load_recipe` reads it with a safe loader that takes
-``1e-2`` for a number and refuses alias bombs (:mod:`fabkit.yamlload`), applies
+``1e-2`` for a number and refuses alias bombs (:mod:`fabkit.io.yamlload`), applies
 ``--set key.path=value`` overrides, validates it against the stages' pydantic
 sections and checks the face budget, all before anything is built. Every
 problem becomes one :class:`~fabkit.errors.RecipeError` line naming the file,
@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
 from fabkit.stages import STAGE_NAMES, TARGETS
-from fabkit.yamlload import load_yaml
+from fabkit.io.yamlload import load_yaml
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 #: Longest recipe name: it becomes prints/NAME/, NAME.3mf and .NAME.fabkit-new/, within every file system's 255.

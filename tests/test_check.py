@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fabkit.errors import StageFailed
-from fabkit.fab.check_surface import require_clearance
-from fabkit.fab.clearance import clearance
-from fabkit.fab.thicken_samples import as_pipeline, grid_faces, height_field, spherical_cap
+from fabkit.fab.check.surface import require_clearance
+from fabkit.fab.check.clearance import clearance
+from thicken_samples import as_pipeline, grid_faces, height_field, spherical_cap
 from fabkit.stages import check
 
 

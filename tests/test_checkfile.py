@@ -11,7 +11,7 @@ import trimesh
 
 from fabkit.checkfile import check_file, exit_code, load_mesh
 from fabkit.errors import InputError, RecipeError
-from fabkit.report import specimens as S
+import specimens as S
 
 
 def write(tmp_path, name, mesh, ascii=False):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fabkit.errors import RecipeError
-from fabkit.report import specimens as S
-from fabkit.report.check_placement import check_fit, check_stability
-from fabkit.report.check_topology import check_degenerate, check_solid
+import specimens as S
+from fabkit.report.checks.placement import check_fit, check_stability
+from fabkit.report.checks.topology import check_degenerate, check_solid
 from fabkit.report.checks import MESH_CHECKS, run_checks
 from fabkit.report.limits import resolve_material, resolve_printer
 from fabkit.report.meshdata import PrintMesh
@@ -200,7 +200,7 @@ def test_checks_do_not_mutate_their_input():
 def test_island_regions_in_holes_and_among_many():
     from fabkit.meshops import manifold as m3
 
-    from fabkit.report.check_layers import unsupported_regions
+    from fabkit.report.checks.layers import unsupported_regions
 
     def disk(r, at=(0.0, 0.0)):
         return m3.circle(r, 64).translate(at)
@@ -226,7 +226,7 @@ def test_island_regions_in_holes_and_among_many():
 def test_region_layers_count_every_post_in_every_layer(monkeypatch):
     from fabkit.meshops import manifold as m3
 
-    from fabkit.report.check_material import REGION_S
+    from fabkit.report.checks.material import REGION_S
 
     posts = [m3.cylinder(20.0, 0.5, 0.5, 16).translate((4.0 * i, 4.0 * j, 0.0)) for i in range(5) for j in range(5)]
     man = m3.union(posts + [m3.cylinder(5.0, 3.0, 3.0, 32).translate((40.0, 0.0, 0.0))])
@@ -240,8 +240,8 @@ def test_region_layers_count_every_post_in_every_layer(monkeypatch):
     assert est["region_layers"] == 2525
     # every region costs its travel in every layer: the same layers as one region each cost 2425 fewer
     # (with no shortest layer time, which would absorb part of the difference in these short layers)
-    import fabkit.report.check_material as cm
-    from fabkit.report.check_material import layer_times
+    import fabkit.report.checks.material as cm
+    from fabkit.report.checks.material import layer_times
 
     monkeypatch.setattr(cm, "MIN_LAYER_S", 0.0)
 
@@ -255,8 +255,8 @@ def test_region_layers_count_every_post_in_every_layer(monkeypatch):
 
 
 def _box_time(size, layer=0.2, nozzle=0.4):
-    """The estimate's time of a box by hand: the model of fabkit/report/check_material.py written out."""
-    from fabkit.report import check_material as C
+    """The estimate's time of a box by hand: the model of fabkit/report/checks/material.py written out."""
+    from fabkit.report.checks import material as C
 
     x, y, z = size
     n = int(round(z / layer))
@@ -296,7 +296,7 @@ def test_the_time_estimate_of_a_box_is_its_closed_form(size):
 def test_small_loops_print_at_the_small_perimeter_speed():
     """A thin tube of 5 mm radius (loops under 41 mm) takes the time of its perimeters at 15 mm/s."""
     from fabkit.meshops import manifold as m3
-    from fabkit.report import check_material as C
+    from fabkit.report.checks import material as C
 
     tube = m3.cylinder(10.0, 5.0, 5.0, 64) - m3.cylinder(12.0, 4.2, 4.2, 64).translate((0.0, 0.0, -1.0))
     pm = PrintMesh(*m3.to_arrays(tube))
@@ -351,7 +351,7 @@ def test_solid_agrees_with_trimesh(make):
         np.testing.assert_allclose(found["volume_mm3"], tm.volume, rtol=1e-9, atol=1e-9)
     assert found["bodies"] == len(tm.split(only_watertight=False))
     if tm.is_volume:
-        from fabkit.report.check_placement import centre_of_mass
+        from fabkit.report.checks.placement import centre_of_mass
 
         np.testing.assert_allclose(centre_of_mass(PrintMesh(v, f)), tm.center_mass, atol=1e-9)
 
@@ -384,7 +384,7 @@ def test_a_wall_exactly_at_the_limit_passes():
 
 def test_a_slicer_out_of_time_warns_and_one_that_refuses_fails(tmp_path, monkeypatch):
     """A slicer out of time warns, saying why a slicer takes long over this print; a refusal fails."""
-    import fabkit.report.check_material as cm
+    import fabkit.report.checks.material as cm
 
     v, f = S.box()
     for name, body, status in (("slow", "sleep 5", "warn"), ("refuses", "echo 'Error: no way' >&2; exit 1", "fail")):
@@ -447,7 +447,7 @@ def test_slicer_supports_do_not_hold_up_a_leaning_tower():
 
 def test_a_support_holds_its_reach_above_it_and_the_skin_around_its_contact():
     """near_anchor: within the reach above a tip; around the contact, a little below it too; nothing else."""
-    from fabkit.report.check_walls import near_anchor
+    from fabkit.report.checks.walls import near_anchor
     from fabkit.report.limits import CONTACT_HOLD_MM
 
     v, f = S.box()

@@ -144,8 +144,8 @@ def test_round_texts_in_uk_terms_and_from_a_magic_ring():
 
 
 def test_make_crochet_builds_the_pattern_alone_and_reruns_only_it(tmp_path):
-    from fabkit.runner import build
-    from fabkit.sheets import pdf_page_count
+    from fabkit.pipeline.runner import build
+    from fabkit.io.sheets import pdf_page_count
 
     recipe = tmp_path / "cdisk.yaml"
     recipe.write_text("name: cdisk\nmake: [crochet]\nsurface: {kind: disk, radius: 1}\ncrochet: {scale_mm: 30}\n")

@@ -42,7 +42,7 @@ def test_build_succeeds_and_passes_its_checks(pseudosphere):
 def test_stl_is_a_volume_on_the_bed(pseudosphere):
     import trimesh
 
-    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops.intersect import intersecting_pairs
 
     tmp, _ = pseudosphere
     mesh = trimesh.load(tmp / "prints" / "pseudosphere" / "pseudosphere.stl", process=False)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from fabkit.runner import build
+from fabkit.pipeline.runner import build
 
 THICKER = ["thicken.thickness_mm=2.0"]
 

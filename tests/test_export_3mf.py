@@ -134,7 +134,7 @@ def supported():
     """The support stage's output (model regions stem and cap, base, struts): labels 0, 1, 2, 3."""
     from fabkit.meshops import manifold as m3
 
-    from fabkit.fab.support import StandOptions, stand
+    from fabkit.fab.support.stand import StandOptions, stand
     from fabkit.mesh import Solid
 
     cap = m3.cylinder(2, 8, 8, 32).translate((0, 0, 6))

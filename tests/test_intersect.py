@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fabkit.fab.intersect import intersecting_faces, intersecting_pairs, pairs_between
+from fabkit.meshops.intersect import intersecting_faces, intersecting_pairs, pairs_between
 
 
 def _two(t1, t2):
@@ -189,7 +189,7 @@ def _brute_box_pairs(lo, hi):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_box_pairs_match_brute_force(seed):
-    from fabkit.fab.intersect import box_pairs
+    from fabkit.meshops.intersect import box_pairs
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 300))
@@ -208,7 +208,7 @@ def test_box_pairs_match_brute_force(seed):
 
 
 def test_box_pairs_small_and_nan():
-    from fabkit.fab.intersect import box_pairs
+    from fabkit.meshops.intersect import box_pairs
 
     assert box_pairs(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0, 2)
     assert box_pairs(np.zeros((1, 3)), np.ones((1, 3))).shape == (0, 2)
@@ -252,7 +252,7 @@ def test_long_thin_faces_beside_a_fine_sheet():
     V = np.r_[Vp, Vs, spike]
     F = np.r_[Fp, Fs + len(Vp), [[len(Vp) + len(Vs), len(Vp) + len(Vs) + 1, len(Vp) + len(Vs) + 2]]]
     T = V[F]
-    from fabkit.fab.intersect import candidate_pairs
+    from fabkit.meshops.intersect import candidate_pairs
 
     got = {tuple(p) for p in candidate_pairs(V, F).tolist()}
     assert got == _brute_box_pairs(T.min(axis=1), T.max(axis=1))

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fabkit.fab.orient import (
+from fabkit.fab.support.orient import (
     auto_orientation,
     candidate_directions,
     euler_deg_from_rotation,

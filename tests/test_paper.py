@@ -110,8 +110,8 @@ def test_a_torn_gluing_is_seen():
 
 
 def test_make_paper_runs_surface_and_paper_only_and_writes_pdf_and_svg(tmp_path):
-    from fabkit.runner import build
-    from fabkit.sheets import pdf_page_count
+    from fabkit.pipeline.runner import build
+    from fabkit.io.sheets import pdf_page_count
 
     recipe = tmp_path / "pstrip.yaml"
     recipe.write_text("name: pstrip\nmake: [paper]\nsurface: {kind: strip, length: 3, width: 0.3, edge_length: 0.15}\n")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from fabkit.runner import build
+from fabkit.pipeline.runner import build
 
 RECORD = ".fabkit-build.json"
 B = ["thicken.thickness_mm=2.0"]
@@ -149,7 +149,7 @@ def test_a_second_build_waits_for_the_print_lock(variants, tmp_path, monkeypatch
     """While one build replaces the folder, the print's lock is held; the other build publishes after it, whole."""
     import fcntl
 
-    from fabkit import printfolder
+    from fabkit.pipeline import printfolder
 
     _, _, files_a, _ = variants
     prints = with_print_a(variants, tmp_path / "prints")
@@ -193,7 +193,7 @@ for name in {steps!r}:
             os.kill(os.getpid(), signal.SIGKILL)
         return _real(*a, **k)
     setattr(os, name, call)
-from fabkit.runner import build
+from fabkit.pipeline.runner import build
 build(sys.argv[2], overrides=sys.argv[5:], cache_dir=sys.argv[3], prints_dir=sys.argv[4])
 """
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import io
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ import trimesh
 
 from fabkit.checkfile import check_file
 from fabkit.report import render
-from fabkit.report import specimens as S
+import specimens as S
 from fabkit.report.html import render_html
 from fabkit.report.summary import summary_rows, summary_table, verdict
 
@@ -210,7 +211,9 @@ def test_renders_need_no_display(tmp_path):
 
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "XAUTHORITY")}
     code = (
-        "from fabkit.report import render, specimens as S\n"
+        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "import specimens as S\n"
+        "from fabkit.report import render\n"
         "from fabkit.report.meshdata import PrintMesh\n"
         "import sys\n"
         "png = render.render_print_views(PrintMesh(*S.box()), {})['print']\n"

@@ -20,7 +20,7 @@ validate: {printer: {profile: fdm, min_wall_mm: 0.8}}
 
 @pytest.mark.slow
 def test_report_html_of_a_built_recipe(tmp_path):
-    from fabkit.runner import build
+    from fabkit.pipeline.runner import build
 
     recipe = tmp_path / "small-disk.yaml"
     recipe.write_text(RECIPE)

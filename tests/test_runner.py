@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from fabkit.runner import build
+from fabkit.pipeline.runner import build
 
 ALL = ["surface", "embed", "check", "thicken", "simplify", "support", "validate"]
 
@@ -168,7 +168,7 @@ def test_a_rebuilt_embedding_equal_to_the_last_stops_the_rebuild_there(built, tm
 
 
 def test_parallel_builds(tmp_path, tiny_recipe):
-    from fabkit.runner import build_many
+    from fabkit.pipeline.runner import build_many
 
     other = tmp_path / "other.yaml"
     other.write_text(tiny_recipe.read_text().replace("name: tiny", "name: other"))
@@ -180,7 +180,7 @@ def test_parallel_builds(tmp_path, tiny_recipe):
 
 def test_an_internal_error_in_one_recipe_keeps_the_others_result(built):
     """With -j 2, an exception in one build used to propagate out of build_many and lose every result."""
-    from fabkit.runner import build_many
+    from fabkit.pipeline.runner import build_many
 
     tmp, recipe, first = built
     results = build_many([str(recipe), None], 2, cache_dir=tmp / "cache", prints_dir=tmp / "prints")

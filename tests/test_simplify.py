@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fabkit.fab.distance import hausdorff, points_to_mesh
+from fabkit.meshops.distance import hausdorff, points_to_mesh
 from fabkit.fab.simplify import simplify_solid
-from fabkit.fab.solidify import inspect_solid
-from fabkit.fab.thicken_samples import as_pipeline, spherical_cap
-from fabkit.fab.thicken_stage import thicken_surface
+from fabkit.meshops.solidify import inspect_solid
+from thicken_samples import as_pipeline, spherical_cap
+from fabkit.fab.thicken.stage import thicken_surface
 
 
 @pytest.fixture(scope="module")

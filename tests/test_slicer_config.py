@@ -12,7 +12,7 @@ import pytest
 
 from fabkit.io.slicer_config import CONFIG_PATH, HEADER, config_text, handoff_settings, read_config, threshold_deg
 from fabkit.io.threemf import read_threemf, threemf_bytes
-from fabkit.report import specimens as S
+import specimens as S
 from fabkit.report.limits import resolve_material, resolve_printer
 
 slicer = pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-slicer not installed")

@@ -13,7 +13,7 @@ from fabkit.errors import RecipeError
 from fabkit.io.slicer_config import handoff_settings
 from fabkit.mesh import Solid
 from fabkit.progress import NullProgress
-from fabkit.report import specimens as S
+import specimens as S
 from fabkit.report.limits import resolve_material, resolve_printer
 
 slicer = pytest.mark.skipif(shutil.which("prusa-slicer") is None, reason="prusa-slicer not installed")
@@ -38,7 +38,7 @@ def test_recipe_accepts_slicer_and_refuses_a_bad_value_in_one_line(tmp_path):
 
 
 def test_the_support_stage_adds_nothing_and_says_so():
-    from fabkit.fab.support import StandOptions, stand
+    from fabkit.fab.support.stand import StandOptions, stand
 
     V, F = S.mushroom()
     bare = stand(Solid(V, F), StandOptions(base="plate", supports="slicer", orient="none"))
@@ -68,7 +68,7 @@ def test_validate_params_name_the_hand_off():
 
 
 def mushroom_inputs():
-    from fabkit.fab.support import StandOptions, stand
+    from fabkit.fab.support.stand import StandOptions, stand
 
     V, F = S.mushroom()
     bare = stand(Solid(V, F), StandOptions(base="plate", supports="slicer", orient="none"))
@@ -129,7 +129,7 @@ def test_a_build_publishes_the_bare_model_and_a_3mf_that_switches_supports_on(ti
     from fabkit.io.slicer_config import CONFIG_PATH, read_config
     from fabkit.io.stl import read_stl
     from fabkit.io.threemf import read_threemf
-    from fabkit.runner import build
+    from fabkit.pipeline.runner import build
 
     sets = ["support.supports=slicer", "support.overhang_deg=30", "validate.printer.layer_mm=0.25"]
     res = build(tiny_recipe, overrides=sets, cache_dir=tmp_path / "cache", prints_dir=tmp_path / "prints")

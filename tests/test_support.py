@@ -7,10 +7,10 @@ import pytest
 
 from fabkit.artifact import Artifact
 from fabkit.errors import StageFailed
-from fabkit.fab.base import BaseOptions
-from fabkit.fab.intersect import intersecting_pairs
-from fabkit.fab.struts import StrutOptions
-from fabkit.fab.support import StandOptions, stand
+from fabkit.fab.support.base import BaseOptions
+from fabkit.meshops.intersect import intersecting_pairs
+from fabkit.fab.support.struts import StrutOptions
+from fabkit.fab.support.stand import StandOptions, stand
 from fabkit.mesh import Solid
 from fabkit.progress import NullProgress
 from fabkit.stages import support as stage
@@ -62,7 +62,7 @@ def check_body(s: Solid, self_intersections: bool = False) -> "object":
     assert len(np.unique(s.vertices.astype(np.float32), axis=0)) == len(s.vertices)
     # no slivers: every face stands taller than the weld tolerance over its longest edge
     from fabkit.constants import TOL
-    from fabkit.fab.support_mesh import needle_faces
+    from fabkit.meshops.repair import needle_faces
 
     assert len(needle_faces(s.vertices, s.faces, TOL.weld_mm)) == 0
     if self_intersections:
@@ -339,7 +339,7 @@ def test_strut_profile_is_a_proper_outline(bottom, z_bottom, z_top):
     """Revolved, the outline is one solid whose volume matches Pappus' theorem."""
     from fabkit.meshops import manifold as m3
 
-    from fabkit.fab.struts import strut_profile, strut_solid
+    from fabkit.fab.support.struts import strut_profile, strut_solid
 
     z_top = z_bottom + z_top
     so = StrutOptions(circular_segments=64)
@@ -360,7 +360,7 @@ def test_strut_profile_is_a_proper_outline(bottom, z_bottom, z_top):
 
 
 def test_inside_polygons_even_odd():
-    from fabkit.fab.base import inside_polygons
+    from fabkit.fab.support.base import inside_polygons
 
     outer = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
     hole = np.array([[3, 3], [3, 7], [7, 7], [7, 3]], float)
@@ -381,7 +381,7 @@ def test_struts_beside_a_pedestal_foot_stay_clear_of_it(mushroom):
 
 
 def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
-    from fabkit.fab.support_mesh import collapse_tiny_edges, float32_collisions, is_manifold
+    from fabkit.meshops.repair import collapse_tiny_edges, float32_collisions, is_manifold
 
     V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -397,7 +397,7 @@ def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
 
 
 def test_repair_slivers_flips_a_needle():
-    from fabkit.fab.support_mesh import _repair_rounds, is_manifold, needle_faces, repair_slivers
+    from fabkit.meshops.repair import _repair_rounds, is_manifold, needle_faces, repair_slivers
 
     V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
     # face (1, 2, 3) split at p, a micrometre off its edge 1-2: (1, 2, p) is a needle
@@ -420,7 +420,7 @@ def test_repair_slivers_flips_a_needle():
 
 def test_crossings_made_counts_only_what_a_repair_changed():
     """A face the repair moved through another is found; a crossing already there is not."""
-    from fabkit.fab.support_mesh import crossings_made
+    from fabkit.meshops.repair import crossings_made
 
     # two separate squares 1 apart in z, and a triangle already piercing the lower one
     sq = np.array([[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0]], float)
@@ -436,7 +436,7 @@ def test_crossings_made_counts_only_what_a_repair_changed():
 
 
 def test_union_problem_names_thin_faces_and_float32_twins():
-    from fabkit.fab.support import _union_problem
+    from fabkit.fab.support.stand import _union_problem
 
     V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float)
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -454,8 +454,8 @@ def test_union_problem_names_thin_faces_and_float32_twins():
 def test_validate_finds_nothing_hanging_free(base):
     """The report's own overhang and island checks pass on a supported ruffled disk."""
     from fabkit.constants import PRINTER_PROFILES
-    from fabkit.report.check_layers import check_islands
-    from fabkit.report.check_walls import check_overhang
+    from fabkit.report.checks.layers import check_islands
+    from fabkit.report.checks.walls import check_overhang
     from fabkit.report.validate import print_mesh
 
     opts = StandOptions(base=base, supports="auto", orient="none")
@@ -503,9 +503,9 @@ def test_bed_feet_are_kept_apart_so_their_union_has_no_slivers():
     """Feet that would touch in the bed's plane shrink; pillars that would touch lose the higher strut."""
     from fabkit.meshops import manifold as m3
 
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.struts import StrutOptions, strut_solid
-    from fabkit.fab.support import FOOT_GAP_MM, Strut, space_bed_feet
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.fab.support.struts import StrutOptions, strut_solid
+    from fabkit.fab.support.stand import FOOT_GAP_MM, Strut, space_bed_feet
 
     so = StrutOptions(pillar_mm=2.0)
     struts = [
@@ -533,8 +533,8 @@ def test_a_drip_just_beside_the_pedestal_foot_is_held_at_its_tip():
     """A trough's lowest point must be held where it is: the strut leans onto the foot rather than moving off the tip."""
     from fabkit.meshops import manifold as m3
 
-    from fabkit.fab.support_mesh import to_manifold
-    from fabkit.report.check_layers import find_islands
+    from fabkit.meshops.repair import to_manifold
+    from fabkit.report.checks.layers import find_islands
 
     slab = m3.cube((40, 40, 2), True).translate((0, 0, 16))
     drip = m3.cylinder(3.0, 0.5, 2.0, 24).translate((12.8, 0.0, 12.5))  # blunt, just past the foot (radius 12)
@@ -553,9 +553,9 @@ def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
     """Each trough's lowest point keeps its strut: the second leans its foot clear of the first."""
     from fabkit.meshops import manifold as m3
 
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.struts import StrutOptions, strut_solid
-    from fabkit.fab.support import FOOT_GAP_MM, MAX_LEAN, Strut, space_bed_feet
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.fab.support.struts import StrutOptions, strut_solid
+    from fabkit.fab.support.stand import FOOT_GAP_MM, MAX_LEAN, Strut, space_bed_feet
 
     so = StrutOptions(pillar_mm=2.0)
     a = Strut(np.array([0.0, 0.0, 10.0]), 0.0, "bed", minimum=True)
@@ -587,7 +587,7 @@ def test_two_troughs_closer_than_two_pillars_are_both_held_one_strut_leaning():
 def test_two_level_dips_apart_each_get_a_strut():
     """Two troughs at one height 1.5 mm apart (the dips of a ridge) are two islands: each gets a strut."""
     trimesh = pytest.importorskip("trimesh")
-    from fabkit.fab.struts import support_points
+    from fabkit.fab.support.struts import support_points
 
     box = trimesh.creation.box(extents=(10.0, 10.0, 4.0)).subdivide().subdivide().subdivide().subdivide()  # 0.625 mm grid
     V = np.array(box.vertices) + (0.0, 0.0, 20.0)
@@ -608,7 +608,7 @@ def test_two_level_dips_apart_each_get_a_strut():
 
 def test_base_outline_has_no_spike_or_slit_a_micrometre_wide():
     """The plate and the rim are extruded from an offset outline; a hair of it would print as a fin or a crack."""
-    from fabkit.fab.base import OPEN_MM, _outline
+    from fabkit.fab.support.base import OPEN_MM, _outline
     from fabkit.meshops import manifold as m3
 
     square = np.array([(0, 0), (10, 0), (10, 10), (0, 10)], float)
@@ -641,8 +641,8 @@ def test_a_printable_embedding_stays_upright_under_orient_auto():
 
 def test_every_island_of_the_model_gets_a_support_point():
     """island_points: a box hanging in mid air starts an island; it gets a point at its underside, unless one is there."""
-    from fabkit.fab.struts import StrutOptions
-    from fabkit.fab.support import island_points
+    from fabkit.fab.support.struts import StrutOptions
+    from fabkit.fab.support.stand import island_points
     from fabkit.meshops import manifold as m3
 
     ground = m3.cube((20.0, 20.0, 2.0))

@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from fabkit.constants import TOL
 from fabkit.errors import StageFailed
-from fabkit.fab.support import StandOptions, stand
-from fabkit.fab.support_mesh import float32_collisions, is_manifold, needle_faces
+from fabkit.fab.support.stand import StandOptions, stand
+from fabkit.meshops.repair import float32_collisions, is_manifold, needle_faces
 from fabkit.mesh import Solid
 
 piece = st.tuples(

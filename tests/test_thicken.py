@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from fabkit.errors import StageFailed
-from fabkit.fab.intersect import intersecting_pairs
-from fabkit.fab.solidify import inspect_solid, mesh_area
-from fabkit.fab.thicken import build_shell
-from fabkit.fab.thicken_geometry import directed_boundary, face_normals, vertex_normals
-from fabkit.fab.thicken_samples import as_pipeline, height_field, ridge, spherical_cap, tube
-from fabkit.fab.thicken_stage import thicken_surface
-from fabkit.fab.walls import inward_thickness
+from fabkit.meshops.intersect import intersecting_pairs
+from fabkit.meshops.solidify import inspect_solid, mesh_area
+from fabkit.fab.thicken.offset import build_shell
+from fabkit.fab.thicken.geometry import directed_boundary, face_normals, vertex_normals
+from thicken_samples import as_pipeline, height_field, ridge, spherical_cap, tube
+from fabkit.fab.thicken.stage import thicken_surface
+from fabkit.meshops.walls import inward_thickness
 
 T_MM = 1.6
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fabkit.fab.emboss import ARC_STEP_DEG
-from fabkit.fab.solidify import inspect_solid
-from fabkit.fab.thicken_stage import thicken_surface
-from fabkit.fab.walls import inward_thickness
+from fabkit.fab.thicken.emboss import ARC_STEP_DEG
+from fabkit.meshops.solidify import inspect_solid
+from fabkit.fab.thicken.stage import thicken_surface
+from fabkit.meshops.walls import inward_thickness
 from fabkit.mesh import Embedding
 from fabkit.surfaces import tiling
 
@@ -68,8 +68,8 @@ def test_emboss_adds_ridge_length_times_cross_section_less_the_corners(flat):
     past the wall's edge by EXTEND of its width: at most its whole section
     times that, the upper bound. Dropping one of the 12 lines (8 %) fails.
     """
-    from fabkit.fab.emboss import DEPTH_FRACTION, EXTEND, profile_area, ridge_profile
-    from fabkit.fab.sweep import ring
+    from fabkit.fab.thicken.emboss import DEPTH_FRACTION, EXTEND, profile_area, ridge_profile
+    from fabkit.meshops.sweep import ring
     from polytopes import convex_volume, prism_halfspaces
 
     mesh, plain, sol = flat
@@ -117,7 +117,7 @@ def test_emboss_adds_ridge_length_times_cross_section_less_the_corners(flat):
 
 def _heights(solid, xy: np.ndarray, side: int) -> np.ndarray:
     """(p,) the solid's surface height seen from above (side 1) or below (-1) at each (x, y): rays cast along z."""
-    from fabkit.fab.solidify import to_manifold
+    from fabkit.meshops.solidify import to_manifold
 
     m = to_manifold(solid.vertices, solid.faces)
     out = np.full(len(xy), np.nan)
@@ -171,10 +171,10 @@ def test_emboss_on_the_soccer_ball_raises_the_outside_only():
     (The thicken stage refuses the closed ball itself, a hollow shell of two
     bodies, so this builds the shell and the ridges directly.)
     """
-    from fabkit.fab.emboss import ridges_on_shell, shell_sheets
-    from fabkit.fab.sweep import union_labelled
-    from fabkit.fab.thicken import thicken_offset
-    from fabkit.fab.tile_edges import tile_edges
+    from fabkit.fab.thicken.emboss import ridges_on_shell, shell_sheets
+    from fabkit.meshops.sweep import union_labelled
+    from fabkit.fab.thicken.offset import thicken_offset
+    from fabkit.fab.thicken.tile_edges import tile_edges
 
     mesh = tiling.generate(tiling.Section(pattern="soccer", curvature=1, edge_length=0.12))
     x, y = mesh.uv[:, 0], mesh.uv[:, 1]

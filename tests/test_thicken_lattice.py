@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from fabkit.errors import RecipeError, StageFailed
-from fabkit.fab.intersect import intersecting_pairs
-from fabkit.fab.lattice import AROUND, TAPER, lattice_solid
-from fabkit.fab.solidify import inspect_solid
-from fabkit.fab.thicken_samples import as_pipeline, height_field
+from fabkit.meshops.intersect import intersecting_pairs
+from fabkit.fab.thicken.lattice import AROUND, TAPER, lattice_solid
+from fabkit.meshops.solidify import inspect_solid
+from thicken_samples import as_pipeline, height_field
 from fabkit.mesh import Embedding
 from fabkit.recipe import load_recipe
 from fabkit.surfaces import tiling
@@ -78,7 +78,7 @@ def test_flat_lattice_volume_is_strut_length_times_section_less_the_joints(hexag
     axial coordinates are positive: checked too. Leaving out a strut (3 %)
     or mixing up radius and diameter fails.
     """
-    from fabkit.fab.lattice import strut_section
+    from fabkit.fab.thicken.lattice import strut_section
 
     mesh, sol = hexagons
     r = STRUT_MM / 2

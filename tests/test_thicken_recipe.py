@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from fabkit.artifact import load
-from fabkit.fab.solidify import inspect_solid
-from fabkit.fab.walls import inward_thickness
+from fabkit.meshops.solidify import inspect_solid
+from fabkit.meshops.walls import inward_thickness
 from fabkit.mesh import Solid
 
 
@@ -21,7 +21,7 @@ def _artifact(cache: Path, stage: str) -> Solid:
 
 @pytest.mark.slow
 def test_tiny_pseudosphere_thickens_to_a_valid_solid(tiny_recipe, tmp_path):
-    from fabkit.runner import build
+    from fabkit.pipeline.runner import build
 
     cache = tmp_path / "cache"
     result = build(tiny_recipe, until="simplify", cache_dir=cache, prints_dir=tmp_path / "prints")

@@ -48,7 +48,7 @@ SIDES = {"hexagon": 6, "heptagon": 7, "pentagon": 5, "hexagon_6fold": 6}
 
 
 def test_237_triangle_sides_and_area():
-    from fabkit.surfaces._tiling_group import triangle_sides
+    from fabkit.surfaces.tiling.group import triangle_sides
 
     # FIELD-NOTES: sides 0.62067 (opposite pi/2), 0.54527 (opposite pi/3), 0.28313 (opposite pi/7)
     np.testing.assert_allclose(triangle_sides(-1, 2, 3, 7), [0.62067, 0.54527, 0.28313], atol=6e-6)
@@ -69,7 +69,7 @@ def test_237_triangle_sides_and_area():
 @pytest.mark.parametrize("K,n", [(-1, 7), (0, 6), (1, 5)])
 def test_soccer_edge_closes_the_vertex(K, n):
     """Regular faces, vertex figure n.6.6: the n-gon's angle plus two hexagon angles is 2 pi."""
-    from fabkit.surfaces._tiling_patterns import soccer_geometry
+    from fabkit.surfaces.tiling.patterns import soccer_geometry
 
     n_, _, s = soccer_geometry(K)
     assert n_ == n

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fabkit.fab.distance import points_to_mesh
-from fabkit.fab.support import StandOptions, stand
-from fabkit.fab.trees import TreeOptions, chains, plan_trees
+from fabkit.meshops.distance import points_to_mesh
+from fabkit.fab.support.stand import StandOptions, stand
+from fabkit.fab.support.trees import TreeOptions, chains, plan_trees
 from fabkit.meshops import manifold as m3
 from fabkit.mesh import Solid
 
@@ -134,7 +134,7 @@ def test_tree_supports_make_one_clean_body(base):
 
 def test_a_straight_branch_is_one_tube_and_a_bend_keeps_its_ring():
     """_fewer_rings keeps both ends, the bend and where the taper changes; drops the rest."""
-    from fabkit.fab.trees import RING_TOLERANCE_MM, _fewer_rings
+    from fabkit.fab.support.trees import RING_TOLERANCE_MM, _fewer_rings
 
     z = np.linspace(0.0, 50.0, 101)
     straight = np.column_stack([np.zeros_like(z), np.zeros_like(z), z])

@@ -11,7 +11,7 @@ from fabkit.artifact import Artifact, from_bytes, to_bytes
 from fabkit.constants import TOL
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 from fabkit.progress import NullProgress
-from fabkit.report import specimens as S
+import specimens as S
 from fabkit.report.render import images_from_arrays
 from fabkit.stages import validate as stage
 

@@ -35,7 +35,7 @@ def make_pattern(surface, *, title: str, scale_mm: float, stitch_mm: float, row_
     from fabkit.crochet import pattern as text
     from fabkit.crochet.pdf import figures
     from fabkit.crochet.rounds import plan
-    from fabkit.sheets import pdf_bytes, png_bytes
+    from fabkit.io.sheets import pdf_bytes, png_bytes
     from fabkit.surfaces import kind_module
 
     p = plan(surface, scale_mm=scale_mm, stitch_mm=stitch_mm, row_mm=row_mm)

@@ -82,7 +82,7 @@ def _chart(fig, box, pattern: Pattern) -> None:
 
 def figures(paragraphs, pattern: Pattern, title: str, page: str = "A4"):
     """The pages as matplotlib figures, in order."""
-    from fabkit.sheets import MONO, PAGE_MM, page_figure
+    from fabkit.io.sheets import MONO, PAGE_MM, page_figure
 
     width, height = PAGE_MM[page]
     pages = _layout(paragraphs, (width, height))

@@ -115,7 +115,7 @@ def _segments_hit_triangles(p0, p1, a, b, c, eps=1e-12):
 def intersecting_faces(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Faces that cross a face they share no vertex with (KD-tree broad phase, exact narrow phase).
 
-    Prefers ``fabkit.fab.intersect.intersecting_pairs`` when it exists.
+    Prefers ``fabkit.meshops.intersect.intersecting_pairs`` when it exists.
 
     Returns
     -------
@@ -123,7 +123,7 @@ def intersecting_faces(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """
     faces = np.asarray(faces, dtype=np.int64)
     try:
-        from fabkit.fab.intersect import intersecting_pairs  # type: ignore[import-not-found]
+        from fabkit.meshops.intersect import intersecting_pairs  # type: ignore[import-not-found]
     except ImportError:
         intersecting_pairs = None
     if intersecting_pairs is not None:

@@ -3,7 +3,7 @@
 fast-simplification (quadric edge collapse) is fast but can leave tears,
 non-manifold edges or folded faces, so every result is checked: manifold3d
 must accept it as one body of the same genus, and
-:func:`fabkit.fab.intersect.intersecting_pairs` must find no crossing.
+:func:`fabkit.meshops.intersect.intersecting_pairs` must find no crossing.
 Where the result crosses itself, the faces round each crossing are kept as
 they were and the rest simplified again; a result still broken is retried
 with a milder reduction, then replaced by
@@ -41,8 +41,8 @@ def _valid(V, F, genus: int):
 
 def _valid_where(V, F, genus: int):
     """As :func:`_valid`, plus a point on each crossing (empty when the mesh fails otherwise or not at all)."""
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.solidify import inspect_solid
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.meshops.solidify import inspect_solid
 
     r = inspect_solid(V, F, self_intersections=False)
     if not (r.status == "NoError" and r.bodies == 1 and r.genus == genus and r.volume_mm3 > 0):
@@ -135,8 +135,8 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
         (``wall_min_mm``, ``wall_p01_mm``), ``vertices`` and ``size_mm`` are
         measured again.
     """
-    from fabkit.fab.distance import hausdorff
-    from fabkit.fab.solidify import inspect_solid, mesh_area, mesh_volume
+    from fabkit.meshops.distance import hausdorff
+    from fabkit.meshops.solidify import inspect_solid, mesh_area, mesh_volume
     from fabkit.mesh import Solid
 
     t0 = time.monotonic()
@@ -198,7 +198,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
         deviation = 0.0
         labels = np.asarray(solid.face_labels, np.int32)
     else:
-        from fabkit.fab.walls import inward_thickness
+        from fabkit.meshops.walls import inward_thickness
 
         deviation = hausdorff(V0, F0, V, F)
         labels = _carry_labels(V0, F0, solid.face_labels, V, F)

@@ -74,7 +74,7 @@ def make_template(mesh, *, kind: str, title: str, scale_mm: float, page: str = "
     from fabkit.paper import draw, layout
     from fabkit.paper.reassemble import reassemble, topology
     from fabkit.paper.template import Options, make_pieces
-    from fabkit.sheets import PAGE_MM, pdf_bytes, png_bytes
+    from fabkit.io.sheets import PAGE_MM, pdf_bytes, png_bytes
 
     W, H = PAGE_MM[page]
     area = (W - 2 * draw.MARGIN_MM, H - 2 * draw.MARGIN_MM)
@@ -115,7 +115,7 @@ def _stack_svg(figs, width_mm: float, height_mm: float) -> bytes:
     """One SVG of the pages one under the other: each page's SVG body as a group moved down by the pages above."""
     import re
 
-    from fabkit.sheets import svg_bytes
+    from fabkit.io.sheets import svg_bytes
 
     bodies = []
     for k, fig in enumerate(figs):

@@ -157,7 +157,7 @@ def pages(placed, seams, *, page: str, title: str, lines: list[str], sketch_data
     """
     import textwrap
 
-    from fabkit.sheets import PAGE_MM, page_figure
+    from fabkit.io.sheets import PAGE_MM, page_figure
 
     W, H = PAGE_MM[page]
     n_pages = max(p.page for p in placed) + 1

@@ -9,7 +9,7 @@ Modules, in the order data flows:
 * :mod:`~fabkit.report.validate`: the validate stage's work;
 * :mod:`~fabkit.report.render`: off-screen pictures (pyvista);
 * :mod:`~fabkit.report.html` and :mod:`~fabkit.report.summary`: report.html and the terminal table;
-* :mod:`~fabkit.report.specimens`: known-good and known-bad prints to try the checks on.
+* :mod:`~specimens`: known-good and known-bad prints to try the checks on.
 
 Nothing here is imported by the stage modules at load time.
 """

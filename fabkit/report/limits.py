@@ -27,7 +27,7 @@ CONTACT_LAYER_FRACTION = 0.5
 
 #: Around a support's contact (mm, horizontally and downwards) the model's skin
 #: rests on the support's head: the tip sinks into the model and the head is
-#: about a millimetre wide beneath it (``fabkit.fab.trees.TreeOptions.branch_mm``).
+#: about a millimetre wide beneath it (``fabkit.fab.support.trees.TreeOptions.branch_mm``).
 CONTACT_HOLD_MM = 1.0
 
 #: Thin-wall samples covering more than this fraction of the surface fail the

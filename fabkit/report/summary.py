@@ -25,7 +25,7 @@ def fmt_value(value: Any, unit: str = "") -> str:
     if isinstance(value, (list, tuple)):
         return " x ".join(fmt_value(v) for v in value) + (f" {unit}" if unit in _SHOWN_UNITS else "")
     if unit == "s" and isinstance(value, (int, float)):
-        from fabkit.report.check_material import fmt_duration
+        from fabkit.report.checks.material import fmt_duration
 
         return fmt_duration(float(value))
     if unit == "relative" and isinstance(value, (int, float)):
@@ -80,7 +80,7 @@ def _slicer_phrase(report: dict) -> list[str]:
     sl = (by.get("slicer") or {}).get("slicer") or {}
     if not sl:
         return []
-    from fabkit.report.check_material import fmt_duration
+    from fabkit.report.checks.material import fmt_duration
 
     if sl.get("time_s") is not None:
         took = f", sliced in {sl['slice_s']:.0f} s" if sl.get("slice_s") is not None else ""
@@ -100,7 +100,7 @@ def key_figures(report: dict) -> str:
         parts.append(fmt_value(fit["value"], "mm"))
     est = (by.get("material") or {}).get("estimate")
     if est:
-        from fabkit.report.check_material import fmt_duration
+        from fabkit.report.checks.material import fmt_duration
 
         name = ((report.get("material") or {}).get("name") or (report.get("validate") or {}).get("material", {}).get("name") or "")
         parts.append(f"{est['mass_g']:.1f} g {name.upper()}".rstrip())
@@ -110,7 +110,7 @@ def key_figures(report: dict) -> str:
         parts.append(f"about {fmt_duration(est['time_s'])}{at}")
     sl = (by.get("slicer") or {}).get("slicer") or {}
     if sl.get("time_s") is not None:
-        from fabkit.report.check_material import fmt_duration
+        from fabkit.report.checks.material import fmt_duration
 
         parts.append(f"PrusaSlicer {fmt_duration(sl['time_s'])}")
     return " · ".join(parts)

@@ -119,7 +119,7 @@ def model_regions(upstream: Artifact) -> list[int]:
 
 def _fidelity(inputs: dict[str, Artifact]):
     from fabkit.mesh import EDGE, Embedding, IntrinsicMesh
-    from fabkit.report.check_fidelity import check_fidelity, edge_residuals
+    from fabkit.report.checks.fidelity import check_fidelity, edge_residuals
 
     embed = Embedding.from_artifact(inputs["embed"])
     surface = IntrinsicMesh.from_artifact(inputs["surface"]) if "surface" in inputs else None

@@ -5,8 +5,8 @@ with the recipe key that helps, unless ``check.allow: true`` (the figures
 are then still reported). The clearance (how close parts far apart on the
 surface come in space) is measured up to ``clearance_search_mm``; the
 thicken stage compares it with the wall (see
-:func:`fabkit.fab.check_surface.require_clearance`), so a new wall does not
-rerun this stage. The work is :func:`fabkit.fab.check_surface.check_surface`.
+:func:`fabkit.fab.check.surface.require_clearance`), so a new wall does not
+rerun this stage. The work is :func:`fabkit.fab.check.surface.check_surface`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from fabkit.artifact import Artifact
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 1
 
@@ -58,8 +58,8 @@ def params(recipe) -> dict:
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
-    """Check the embedded surface; see :func:`fabkit.fab.check_surface.check_surface`."""
-    from fabkit.fab.check_surface import check_surface
+    """Check the embedded surface; see :func:`fabkit.fab.check.surface.check_surface`."""
+    from fabkit.fab.check.surface import check_surface
     from fabkit.mesh import Embedding, IntrinsicMesh
 
     surface = IntrinsicMesh.from_artifact(inputs["surface"])

@@ -18,7 +18,7 @@ from typing import Literal, Optional
 
 from pydantic import Field
 
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 2
 
@@ -68,7 +68,7 @@ def run(params: dict, inputs: dict, progress):
     """Write the pattern; see :func:`fabkit.crochet.make_pattern`."""
     from fabkit.crochet import make_pattern
     from fabkit.stages.surface import section_from_params
-    from fabkit.targets import files_artifact
+    from fabkit.pipeline.targets import files_artifact
 
     surface = section_from_params(params["surface"])
     progress.update(f"crochet pattern of the {surface.kind}")

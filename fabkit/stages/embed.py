@@ -24,7 +24,7 @@ from typing import Literal, Union
 import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field
 
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 6
 

@@ -19,7 +19,7 @@ from typing import Literal, Optional
 
 from pydantic import Field
 
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 1
 
@@ -68,7 +68,7 @@ def run(params: dict, inputs: dict, progress):
     """Cut, flatten and draw; see :func:`fabkit.paper.make_template`."""
     from fabkit.mesh import IntrinsicMesh
     from fabkit.paper import make_template
-    from fabkit.targets import files_artifact
+    from fabkit.pipeline.targets import files_artifact
 
     mesh = IntrinsicMesh.from_artifact(inputs["surface"])
     files, report = make_template(

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from fabkit.artifact import Artifact
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 3
 

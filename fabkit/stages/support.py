@@ -1,9 +1,9 @@
 """support: orient the solid, add a base and struts, stand it on z = 0.
 
-The work is :func:`fabkit.fab.support.stand`; this module declares the recipe
+The work is :func:`fabkit.fab.support.stand.stand`; this module declares the recipe
 section and turns it into the options.
 
-Supports default to ``auto``, tree supports (:mod:`fabkit.fab.trees`): the STL
+Supports default to ``auto``, tree supports (:mod:`fabkit.fab.support.trees`): the STL
 then carries its own thin-tipped branches, so the print stands whatever the
 slicer's settings. ``struts`` puts a straight strut under every support
 point instead; ``slicer`` hands them to the slicer: the bare model, and a
@@ -19,7 +19,7 @@ from typing import Annotated, Literal, Union
 from pydantic import Field
 
 from fabkit.artifact import Artifact
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 16
 
@@ -100,11 +100,11 @@ def params(recipe) -> dict:
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
-    """Stand the simplified solid on the bed; see :func:`fabkit.fab.support.stand`."""
-    from fabkit.fab.base import BaseOptions
-    from fabkit.fab.struts import StrutOptions
-    from fabkit.fab.support import StandOptions, stand
-    from fabkit.fab.trees import TreeOptions
+    """Stand the simplified solid on the bed; see :func:`fabkit.fab.support.stand.stand`."""
+    from fabkit.fab.support.base import BaseOptions
+    from fabkit.fab.support.struts import StrutOptions
+    from fabkit.fab.support.stand import StandOptions, stand
+    from fabkit.fab.support.trees import TreeOptions
     from fabkit.mesh import Solid
 
     p = Section(**params) if not isinstance(params, Section) else params

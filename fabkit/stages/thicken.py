@@ -1,14 +1,14 @@
 """thicken: scale the embedded surface to millimetres and make one closed solid of the wall thickness.
 
-The work is :func:`fabkit.fab.thicken_stage.thicken_surface`: offset sheets on
+The work is :func:`fabkit.fab.thicken.stage.thicken_surface`: offset sheets on
 both sides, the wall moved to one side where the surface bends tighter than
-half the wall (see :mod:`fabkit.fab.thicken`), a flat or half-round rim, on a
+half the wall (see :mod:`fabkit.fab.thicken.offset`), a flat or half-round rim, on a
 tiling ridges raised along the lines between tiles (``emboss``, see
-:mod:`fabkit.fab.emboss`), the result checked by manifold3d (status, one
+:mod:`fabkit.fab.thicken.emboss`), the result checked by manifold3d (status, one
 body, genus) and by the self-intersection test before it is returned.
 
 ``mode: lattice`` prints a tiling's edges alone, as round struts
-(:func:`fabkit.fab.lattice.lattice_solid`); it needs ``surface.kind:
+(:func:`fabkit.fab.thicken.lattice.lattice_solid`); it needs ``surface.kind:
 tiling``, which :func:`check_recipe` asks when the recipe is loaded.
 """
 
@@ -19,7 +19,7 @@ from typing import Literal
 from pydantic import Field
 
 from fabkit.artifact import Artifact
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 6
 
@@ -110,24 +110,24 @@ def check_recipe(recipe, source: str) -> None:
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
-    """Thicken the embedded surface (see :func:`fabkit.fab.thicken_stage.thicken_surface`) or, in mode
-    lattice, build its tiling's wire model (see :func:`fabkit.fab.lattice.lattice_solid`)."""
+    """Thicken the embedded surface (see :func:`fabkit.fab.thicken.stage.thicken_surface`) or, in mode
+    lattice, build its tiling's wire model (see :func:`fabkit.fab.thicken.lattice.lattice_solid`)."""
     from fabkit.artifact import take_timings
-    from fabkit.fab.check_surface import require_clearance
+    from fabkit.fab.check.surface import require_clearance
     from fabkit.mesh import Embedding, IntrinsicMesh
 
     p = Section(**params)
     surface = IntrinsicMesh.from_artifact(inputs["surface"])
     embedding = Embedding.from_artifact(inputs["embed"])
     if p.mode == "lattice":
-        from fabkit.fab.lattice import lattice_solid
+        from fabkit.fab.thicken.lattice import lattice_solid
 
         require_clearance(inputs["check"].info, p.strut_mm, what="strut", key="thicken.strut_mm (thinner struts)")
         solid = lattice_solid(
             surface, embedding, strut_mm=p.strut_mm, size_mm=p.size_mm, scale_mm=p.scale_mm, progress=progress
         )
         return take_timings(solid.to_artifact(), "seconds")
-    from fabkit.fab.thicken_stage import thicken_surface
+    from fabkit.fab.thicken.stage import thicken_surface
 
     emboss = bool(p.emboss)
     if emboss:

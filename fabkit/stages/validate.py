@@ -14,7 +14,7 @@ from pydantic import Field
 
 from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 VERSION = 8
 

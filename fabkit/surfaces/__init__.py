@@ -2,7 +2,7 @@
 
 Each kind module provides
 
-* ``Section``: its recipe section (a :class:`~fabkit.stages._section.SectionModel`
+* ``Section``: its recipe section (a :class:`~fabkit.schema.SectionModel`
   with ``kind: Literal[<name>]``, every key defaulted and described);
 * ``exact_area(section) -> float``: the exact area of the region, used to
   estimate the face count before meshing;

@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import Field
 
 from fabkit.mesh import BEND, EDGE, SHEAR, IntrinsicMesh
-from fabkit.stages._section import SectionModel
+from fabkit.schema import SectionModel
 
 #: The model of the plane each curvature is meshed in (disk-like kinds).
 MODEL_OF_CURVATURE: dict[int, str] = {-1: "poincare_disk", 0: "euclidean_plane", 1: "sphere_stereographic"}

@@ -199,7 +199,7 @@ def _file_lengths(path: Path, loaded, prop: str) -> dict:
 
 def _to_ambient(model: str, z: np.ndarray) -> tuple[object, np.ndarray]:
     from fabkit.hyperbolic import halfplane_to_poincare
-    from fabkit.surfaces._tiling_space import Space
+    from fabkit.surfaces.tiling.space import Space
 
     K = _MODEL_CURVATURE[model]
     if model == "upper_half_plane":
@@ -306,7 +306,7 @@ def _face_sides(inp: _Input) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _area_from_sides(K: int, la, lb, lc) -> np.ndarray:
-    from fabkit.surfaces._tiling_space import law_of_cosines_angle
+    from fabkit.surfaces.tiling.space import law_of_cosines_angle
 
     A = law_of_cosines_angle(K, la, lb, lc)
     B = law_of_cosines_angle(K, lb, lc, la)
@@ -407,7 +407,7 @@ def _boundary_length(model: str, K: int, z: np.ndarray, faces: np.ndarray) -> fl
 def _with_file_lengths(section: Section, inp: _Input, extra: dict):
     from fabkit.mesh import BEND, EDGE, IntrinsicMesh
     from fabkit.surfaces._common import unique_edges
-    from fabkit.surfaces._tiling_space import law_of_cosines_angle
+    from fabkit.surfaces.tiling.space import law_of_cosines_angle
 
     K = int(section.curvature)
     model = model_of(section)

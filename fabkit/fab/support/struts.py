@@ -28,7 +28,7 @@ from typing import Callable
 
 import numpy as np
 
-from fabkit.fab.orient import face_areas_normals, overhang_mask
+from fabkit.fab.support.orient import face_areas_normals, overhang_mask
 
 
 @dataclass(frozen=True)

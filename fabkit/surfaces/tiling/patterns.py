@@ -2,7 +2,7 @@
 
 A pattern is a registry entry: a function of (space, pattern arguments) that
 returns a :class:`Pattern`, i.e. the (p, q, r) triangle group of
-:mod:`~fabkit.surfaces._tiling_group` and, per tile type, one prototype tile
+:mod:`~fabkit.surfaces.tiling.group` and, per tile type, one prototype tile
 (a convex geodesic polygon, counter-clockwise) with its exact area.
 
 * ``"p,q,r"``: the triangle tiling itself. Tile types are the two classes of
@@ -29,8 +29,8 @@ from typing import Callable
 
 import numpy as np
 
-from fabkit.surfaces._tiling_group import curvature_of, fundamental_triangle, triangle_sides
-from fabkit.surfaces._tiling_space import Space
+from fabkit.surfaces.tiling.group import curvature_of, fundamental_triangle, triangle_sides
+from fabkit.surfaces.tiling.space import Space
 
 #: the soccer ball's n-gon per curvature
 SOCCER_N = {-1: 7, 0: 6, 1: 5}

@@ -112,8 +112,8 @@ class _Obstacle:
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, sample_mm: float):
         from scipy.spatial import cKDTree
 
-        from fabkit.fab.struts import _area_samples
-        from fabkit.fab.orient import face_areas_normals
+        from fabkit.fab.support.struts import _area_samples
+        from fabkit.fab.support.orient import face_areas_normals
 
         area, normals = face_areas_normals(vertices, faces)
         pts, _, face = _area_samples(vertices, faces, area, spacing_mm=4.0 * sample_mm, return_faces=True)
@@ -587,7 +587,7 @@ def _split_at_bends(pts: np.ndarray, r: np.ndarray) -> list[int]:
 def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
     """Closed solids of the tree, in mm: tubes along its unbranched runs and balls at its joints.
 
-    The tubes are :func:`fabkit.fab.sweep.tube` of a ``segments``-gon scaled to
+    The tubes are :func:`fabkit.meshops.sweep.tube` of a ``segments``-gon scaled to
     the branch's radius at each node. A run is cut where it bends so sharply
     that its tube would fold onto itself; there, as where branches meet, the
     pieces overlap in a ball (:data:`JOINT_BALL` wider than the branch), and
@@ -596,7 +596,7 @@ def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
     turns every section and ball (another union meets the model at other
     points).
     """
-    from fabkit.fab.sweep import tube
+    from fabkit.meshops.sweep import tube
     from fabkit.meshops import manifold as m3
 
     a = np.linspace(0.0, 2 * np.pi, segments, endpoint=False) + np.radians(phase_deg)

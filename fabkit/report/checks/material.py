@@ -87,7 +87,7 @@ def layer_times(
     ----------
     layers : (k, 4) float64
         Per layer, from the bed up: regions, area (mm^2), length of its loops
-        and of its small loops (mm), as :func:`fabkit.report.check_layers.layer_table` gives them.
+        and of its small loops (mm), as :func:`fabkit.report.checks.layers.layer_table` gives them.
     layer_mm, nozzle_mm : float, mm
     skin_mm2 : (k,) float64 or float, mm^2
         Per layer, the area of the top and bottom surfaces (seen from above)

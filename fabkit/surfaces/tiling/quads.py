@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fabkit.surfaces._tiling_group import _normalise
-from fabkit.surfaces._tiling_mesh import PatchMesh
-from fabkit.surfaces._tiling_space import Space
+from fabkit.surfaces.tiling.group import _normalise
+from fabkit.surfaces.tiling.mesh import PatchMesh
+from fabkit.surfaces.tiling.space import Space
 
 #: triangle edge per quad edge
 TRIANGLE_PER_QUAD = 2.5

@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from fabkit.fab.scale import extents
-from fabkit.fab.scale import scale_mm as _scale_mm
-from fabkit.fab.support_mesh import compact
+from fabkit.meshops.scale import extents
+from fabkit.meshops.scale import scale_mm as _scale_mm
+from fabkit.meshops.repair import compact
 
 
 #: Rays cast inward from random surface points to measure the walls.
@@ -38,12 +38,12 @@ def thicken_surface(
         Positions in hyperbolic units.
     thickness_mm : float
     size_mm, scale_mm : float or None
-        See :func:`fabkit.fab.scale.scale_mm` (scale_mm wins).
+        See :func:`fabkit.meshops.scale.scale_mm` (scale_mm wins).
     rim : "round" or "flat"
     emboss_height_mm, emboss_width_mm : float
         When the height is given, raise the lines between tiles of a tiling
         by that much above the wall, ridges that wide (mm); see
-        :mod:`fabkit.fab.emboss`. Their faces get the label ``tile_edges``.
+        :mod:`fabkit.fab.thicken.emboss`. Their faces get the label ``tile_edges``.
     emboss_sides : "both" or "outer"
         Ridges on both faces of the wall, or on the outer one only (the side
         the normals point to); a closed surface gets its outside only.
@@ -59,7 +59,7 @@ def thicken_surface(
         inward from ``WALL_SAMPLES`` random points), ``seconds`` and the
         offset's figures; with emboss, ``emboss_segments`` (mesh edges),
         ``emboss_lines`` (stretches of tile edge), ``emboss_sides``, ``emboss_unions``,
-        ``emboss_slivers`` (see :func:`fabkit.fab.emboss.emboss_wall`),
+        ``emboss_slivers`` (see :func:`fabkit.fab.thicken.emboss.emboss_wall`),
         ``emboss_length_mm`` (ridge centre lines, all sides), ``wall_volume_mm3``
         (before the ridges) and ``emboss_volume_mm3`` (what they add).
 
@@ -70,9 +70,9 @@ def thicken_surface(
         the self-intersection check.
     """
     from fabkit.errors import StageFailed
-    from fabkit.fab.solidify import inspect_solid, mesh_area, mesh_volume
-    from fabkit.fab.thicken import ThickenError, thicken_offset
-    from fabkit.fab.thicken_geometry import euler_characteristic
+    from fabkit.meshops.solidify import inspect_solid, mesh_area, mesh_volume
+    from fabkit.fab.thicken.offset import ThickenError, thicken_offset
+    from fabkit.fab.thicken.geometry import euler_characteristic
     from fabkit.mesh import Solid
 
     t0 = time.monotonic()
@@ -124,7 +124,7 @@ def thicken_surface(
         )
         label_names.append("tile_edges")
         volume = mesh_volume(Vs, Fs)
-    from fabkit.fab.walls import inward_thickness
+    from fabkit.meshops.walls import inward_thickness
 
     walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES, max_mm=5.0 * thickness_mm)
     mid_area = mesh_area(V, F)
@@ -156,10 +156,10 @@ def thicken_surface(
 def _emboss(surface, shell, n, Vs, Fs, labels, ridge_label, genus, height_mm, width_mm, sides, progress):
     """The wall (Vs, Fs, labels) with ridges along the tile boundaries, verified; and the emboss figures."""
     from fabkit.errors import StageFailed
-    from fabkit.fab.emboss import emboss_wall, shell_sheets
-    from fabkit.fab.solidify import mesh_volume, solid_problems
-    from fabkit.fab.thicken_geometry import directed_boundary
-    from fabkit.fab.tile_edges import tile_edges
+    from fabkit.fab.thicken.emboss import emboss_wall, shell_sheets
+    from fabkit.meshops.solidify import mesh_volume, solid_problems
+    from fabkit.fab.thicken.geometry import directed_boundary
+    from fabkit.fab.thicken.tile_edges import tile_edges
 
     try:
         edges = tile_edges(surface, between_tiles_only=True)

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fabkit.surfaces._tiling_group import _normalise, cluster
-from fabkit.surfaces._tiling_patch import Patch
-from fabkit.surfaces._tiling_space import Space
+from fabkit.surfaces.tiling.group import _normalise, cluster
+from fabkit.surfaces.tiling.patches import Patch
+from fabkit.surfaces.tiling.space import Space
 
 _BULGE = 1e-7
 _RELAX_STEPS = 6

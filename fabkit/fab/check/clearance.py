@@ -83,7 +83,7 @@ def clearance(
     from scipy.sparse.csgraph import dijkstra
     from scipy.spatial import cKDTree
 
-    from fabkit.fab import thicken_geometry as geo
+    from fabkit.fab.thicken import geometry as geo
 
     P = np.asarray(positions, np.float64).reshape(-1, 3)
     F = np.asarray(faces, np.int64).reshape(-1, 3)

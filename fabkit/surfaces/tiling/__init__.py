@@ -31,7 +31,7 @@ ball is turned (an isometry) so that the pole is the centroid of one face,
 sphere; in ``uv`` the pole face and a few of its neighbours, whose images are
 far from straight triangles, are not.
 
-Meshing (:mod:`~fabkit.surfaces._tiling_mesh`): each tile type is meshed
+Meshing (:mod:`~fabkit.surfaces.tiling.mesh`): each tile type is meshed
 once and moved onto its tiles by the group, so tiles sharing an edge share
 its vertices; every tile edge is a chain of mesh edges. The automatic
 ``edge_length`` is the shortest tile edge / 8, longer if the patch would pass
@@ -39,7 +39,7 @@ its vertices; every tile edge is a chain of mesh edges. The automatic
 edge ratio of 2 sin(a/2) and a smallest angle of a: the (2,3,7) tiling's
 pi/7 corners bound them by 0.445 and 25.7 degrees. With ``mesh: quad`` each
 triangle (of side 2.5 ``edge_length``) is split into three quads
-(:mod:`~fabkit.surfaces._tiling_quads`), with shear springs on both diagonals
+(:mod:`~fabkit.surfaces.tiling.quads`), with shear springs on both diagonals
 and bending springs two cells apart; ``face_tile`` and the labels then follow
 the faces, two triangles per quad (all first halves, then all second halves).
 
@@ -111,7 +111,7 @@ class Section(CommonSection):
     @field_validator("pattern")
     @classmethod
     def _known_pattern(cls, v: str) -> str:
-        from fabkit.surfaces._tiling_patterns import PATTERNS, parse_triangle
+        from fabkit.surfaces.tiling.patterns import PATTERNS, parse_triangle
 
         if v not in PATTERNS and parse_triangle(v) is None:
             raise ValueError(f"expected one of {sorted(PATTERNS)} or 'p,q,r' with integers >= 2, such as '2,3,7'")
@@ -119,8 +119,8 @@ class Section(CommonSection):
 
     @model_validator(mode="after")
     def _consistent(self):
-        from fabkit.surfaces._tiling_group import curvature_of
-        from fabkit.surfaces._tiling_patterns import parse_triangle
+        from fabkit.surfaces.tiling.group import curvature_of
+        from fabkit.surfaces.tiling.patterns import parse_triangle
 
         if self.radius is not None and self.depth is not None:
             raise ValueError(f"give radius or depth, not both (radius {self.radius}, depth {self.depth})")
@@ -129,7 +129,7 @@ class Section(CommonSection):
             k = curvature_of(*pqr)
             raise ValueError(f"the ({self.pattern}) triangle tiling has curvature {k}, not {self.curvature}; set curvature: {k}")
         if self.centre is not None:
-            from fabkit.surfaces._tiling_patterns import SOCCER_CENTRES, TRIANGLE_CENTRES
+            from fabkit.surfaces.tiling.patterns import SOCCER_CENTRES, TRIANGLE_CENTRES
 
             allowed = TRIANGLE_CENTRES if pqr is not None else SOCCER_CENTRES
             if self.centre not in allowed:
@@ -141,8 +141,8 @@ class Section(CommonSection):
 
 @lru_cache(maxsize=16)
 def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float | None, depth: int | None, centre: str | None):
-    from fabkit.surfaces._tiling_patch import build_patch
-    from fabkit.surfaces._tiling_patterns import build_pattern
+    from fabkit.surfaces.tiling.patches import build_patch
+    from fabkit.surfaces.tiling.patterns import build_pattern
 
     pat = build_pattern(pattern, curvature, tile_edge)
     if radius is None and depth is None and curvature != 1:
@@ -153,7 +153,7 @@ def _patch(pattern: str, curvature: int, tile_edge: float | None, radius: float 
 
 
 def patch(section: Section):
-    """The :class:`~fabkit.surfaces._tiling_patch.Patch` of tiles the section asks for (cached).
+    """The :class:`~fabkit.surfaces.tiling.patches.Patch` of tiles the section asks for (cached).
 
     Raises
     ------
@@ -185,7 +185,7 @@ def _faces_for(section: Section, h: float) -> float:
 
     area = patch(section).area
     if section.mesh == "quad":
-        from fabkit.surfaces._tiling_quads import TRIANGLE_PER_QUAD
+        from fabkit.surfaces.tiling.quads import TRIANGLE_PER_QUAD
 
         return 6.0 * area / float(equilateral_triangle_area(TRIANGLE_PER_QUAD * h, section.curvature))
     return area / float(equilateral_triangle_area(h, section.curvature))
@@ -234,13 +234,13 @@ def generate(section: Section, base_dir=None):
         ``face_labels`` the tile type (``label_names`` the types' names),
         ``info`` as in the module docstring.
     """
-    from fabkit.surfaces._tiling_mesh import mesh_patch
+    from fabkit.surfaces.tiling.mesh import mesh_patch
 
     p = patch(section)
     h = effective_edge_length(section)
     quad = section.mesh == "quad"
     if quad:
-        from fabkit.surfaces._tiling_quads import TRIANGLE_PER_QUAD, quad_bends, split_into_quads
+        from fabkit.surfaces.tiling.quads import TRIANGLE_PER_QUAD, quad_bends, split_into_quads
 
         pm = mesh_patch(p, TRIANGLE_PER_QUAD * h)
         points, quads, pm = split_into_quads(p.pattern.space, pm)

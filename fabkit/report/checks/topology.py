@@ -3,7 +3,7 @@
 * :func:`check_solid`: open edges, non-manifold edges, inconsistent winding,
   negative volume; number of bodies (more than one warns: each must stand);
 * :func:`check_intersections`: pairs of faces that cross (the check stage's
-  exact test, :func:`fabkit.fab.intersect.intersecting_pairs`), and bodies
+  exact test, :func:`fabkit.meshops.intersect.intersecting_pairs`), and bodies
   that overlap each other (manifold3d boolean intersection);
 * :func:`check_degenerate`: zero-area faces and zero-length edges.
 """
@@ -93,12 +93,12 @@ def _body_overlaps(pm: PrintMesh) -> list[tuple[int, int, float, np.ndarray]]:
 def check_intersections(pm: PrintMesh, printer: dict) -> Finding:
     """Faces that cross other faces, and bodies that overlap.
 
-    Uses :func:`fabkit.fab.intersect.intersecting_pairs` (exact tests over all
+    Uses :func:`fabkit.meshops.intersect.intersecting_pairs` (exact tests over all
     candidate pairs); overlapping separate bodies are also measured by the
     volume they share. Fails on any crossing.
     """
     try:
-        from fabkit.fab.intersect import intersecting_pairs
+        from fabkit.meshops.intersect import intersecting_pairs
     except ImportError:  # pragma: no cover - the module ships with fabkit
         intersecting_pairs = None
     points = np.zeros((0, 3))

@@ -77,7 +77,7 @@ def slicer_support_footprint(pm: PrintMesh, printer: dict) -> tuple[np.ndarray, 
     area_mm2 : float
         Their shadow's area.
     """
-    from fabkit.report.check_walls import ray_distances
+    from fabkit.report.checks.walls import ray_distances
 
     nz = pm.face_normals[:, 2]
     z0 = pm.z_min

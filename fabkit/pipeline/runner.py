@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from fabkit.artifact import Artifact, canonical_json
-from fabkit.cache import Cache
-from fabkit.folders import require_writable
+from fabkit.pipeline.cache import Cache
+from fabkit.pipeline.folders import require_writable
 from fabkit.errors import CacheCorrupt, FabkitError, OutputError, RecipeError, StageFailed
 from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
@@ -317,7 +317,7 @@ def build(
     if until is not None:
         result.notes.append(f"stopped after {until} (--until): {result.folder}/ left as it was")
         return result
-    from fabkit.publish import publish
+    from fabkit.pipeline.publish import publish
 
     seen = len(runner.notes)
     try:
@@ -336,11 +336,11 @@ def build(
 
 
 def _published(plans: list[StagePlan], until: str | None, folder: Path) -> tuple[str | None, bytes | None] | None:
-    """When no stage runs, whether prints/NAME/ already holds this build: :func:`fabkit.printfolder.verify`'s
+    """When no stage runs, whether prints/NAME/ already holds this build: :func:`fabkit.pipeline.printfolder.verify`'s
     (why not, report.json's bytes); None when a stage runs or nothing is to be published."""
     if any(p.run for p in plans) or until is not None:
         return None
-    from fabkit.printfolder import verify
+    from fabkit.pipeline.printfolder import verify
 
     return verify(folder, {p.name: p.key for p in plans}, read="report.json")
 
@@ -414,7 +414,7 @@ def clean(name: str | None = None, *, cache_dir: str | Path | None = None, print
         is not a folder fabkit published (a file, a link, no build record), or
         the cache folder holds what fabkit did not write.
     """
-    from fabkit import printfolder
+    from fabkit.pipeline import printfolder
     from fabkit.recipe import NAME_RE
 
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)

@@ -21,7 +21,7 @@ from fabkit.artifact import Artifact, atomic_write_bytes, load, save
 from fabkit.errors import CacheCorrupt, OutputError, RecipeError
 
 if TYPE_CHECKING:
-    from fabkit.runner import StagePlan
+    from fabkit.pipeline.runner import StagePlan
 
 
 class Cache:

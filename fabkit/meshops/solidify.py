@@ -90,7 +90,7 @@ class SolidReport:
 
 
 def inspect_solid(vertices: np.ndarray, faces: np.ndarray, *, self_intersections: bool = True) -> SolidReport:
-    """Check a closed mesh with manifold3d (status, bodies, genus, volume) and :mod:`fabkit.fab.intersect`.
+    """Check a closed mesh with manifold3d (status, bodies, genus, volume) and :mod:`fabkit.meshops.intersect`.
 
     Parameters
     ----------
@@ -99,7 +99,7 @@ def inspect_solid(vertices: np.ndarray, faces: np.ndarray, *, self_intersections
     self_intersections : bool
         Also count self-intersecting face pairs (the costly part).
     """
-    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops.intersect import intersecting_pairs
     from fabkit.meshops import manifold as m3
 
     m, status = m3.try_from_arrays(vertices, faces, precision="float32")
@@ -116,7 +116,7 @@ def solid_problems(vertices: np.ndarray, faces: np.ndarray, status: str, genus: 
     ``status`` is the union's manifold3d status name; ``genus`` the genus the
     body should have and ``genus_why`` what a wrong one means. Empty when fine.
     """
-    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops.intersect import intersecting_pairs
 
     if status != "NoError":
         return [f"manifold3d status {status}"]

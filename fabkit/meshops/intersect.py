@@ -288,7 +288,7 @@ def _test_pairs(V: np.ndarray, F: np.ndarray, P: np.ndarray, eps_abs: float, fac
         # crossing found must lie on both triangles.
         k = np.flatnonzero(ok)
         if len(k):
-            from fabkit.fab.distance import point_triangle_distance
+            from fabkit.meshops.distance import point_triangle_distance
 
             g = gp[k]
             tol = 1e-6 * size[k] + 10 * eps[g, 0]

@@ -2,9 +2,9 @@
 
 The thicken stage's ``mode: lattice``. Each tile edge becomes one round
 strut swept along its vertices on the embedded surface (the mesh edges along
-it, see :mod:`fabkit.fab.tile_edges`), so it follows the surface's curve;
+it, see :mod:`fabkit.fab.thicken.tile_edges`), so it follows the surface's curve;
 edges meeting two by two (round the patch's outline) make one strut, mitred
-at the corner (:mod:`fabkit.fab.sweep`). Where three meet, at the tiling's
+at the corner (:mod:`fabkit.meshops.sweep`). Where three meet, at the tiling's
 vertices, each strut runs on a little past the vertex (``EXTEND`` of its
 diameter, tapering to ``TAPER``), inside the other two: the joint is the
 struts' own round union, no ball. (A ball wider than the struts would be
@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-#: Sides of a strut's cross-section (even: the section is a profile mirrored, see :mod:`fabkit.fab.sweep`).
+#: Sides of a strut's cross-section (even: the section is a profile mirrored, see :mod:`fabkit.meshops.sweep`).
 AROUND = 12
 
 #: Rays cast inward from random surface points to measure the struts.
@@ -54,7 +54,7 @@ def graph_figures(segments: np.ndarray) -> tuple[int, int, int]:
 
 def strut_section(strut_mm: float) -> np.ndarray:
     """(AROUND, 2) float64: a strut's cross-section, the regular polygon inscribed in its circle (mm)."""
-    from fabkit.fab.sweep import circle_profile, ring
+    from fabkit.meshops.sweep import circle_profile, ring
 
     return ring(*circle_profile(0.5 * strut_mm, AROUND // 2))
 
@@ -79,7 +79,7 @@ def lattice_solid(
     strut_mm : float
         Strut diameter, mm.
     size_mm, scale_mm : float or None
-        See :func:`fabkit.fab.scale.scale_mm` (of the surface, as for a wall).
+        See :func:`fabkit.meshops.scale.scale_mm` (of the surface, as for a wall).
 
     Returns
     -------
@@ -100,13 +100,13 @@ def lattice_solid(
         union fails manifold3d's or the self-intersection check.
     """
     from fabkit.errors import StageFailed
-    from fabkit.fab.scale import extents
-    from fabkit.fab.scale import scale_mm as _scale_mm
-    from fabkit.fab.solidify import mesh_area, mesh_volume, solid_problems
-    from fabkit.fab.sweep import ring_points, tube, union_labelled
-    from fabkit.fab.thicken_geometry import face_normals, vertex_normals
-    from fabkit.fab.tile_edges import chains, tile_edges
-    from fabkit.fab.walls import inward_thickness
+    from fabkit.meshops.scale import extents
+    from fabkit.meshops.scale import scale_mm as _scale_mm
+    from fabkit.meshops.solidify import mesh_area, mesh_volume, solid_problems
+    from fabkit.meshops.sweep import ring_points, tube, union_labelled
+    from fabkit.fab.thicken.geometry import face_normals, vertex_normals
+    from fabkit.fab.thicken.tile_edges import chains, tile_edges
+    from fabkit.meshops.walls import inward_thickness
     from fabkit.mesh import Solid
     from fabkit.meshops.manifold import NotASolid
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from fabkit.report.check_layers import check_islands
-from fabkit.report.check_material import check_material, check_slicer
-from fabkit.report.check_placement import check_fit, check_stability
-from fabkit.report.check_topology import check_degenerate, check_intersections, check_solid
-from fabkit.report.check_walls import check_overhang, check_thickness
+from fabkit.report.checks.layers import check_islands
+from fabkit.report.checks.material import check_material, check_slicer
+from fabkit.report.checks.placement import check_fit, check_stability
+from fabkit.report.checks.topology import check_degenerate, check_intersections, check_solid
+from fabkit.report.checks.walls import check_overhang, check_thickness
 from fabkit.report.meshdata import PrintMesh
 from fabkit.report.result import Finding
 

@@ -14,7 +14,7 @@ Tubes and the solid they stand on are united in one
 through the union (manifold3d carries each triangle's source face id). A
 union of curved polyhedra crossing a mesh leaves slivers where two
 crossings nearly meet (edges of nanometres, triangles of three nearly
-collinear points); :func:`fabkit.fab.support_mesh.repair_slivers` removes
+collinear points); :func:`fabkit.meshops.repair.repair_slivers` removes
 them.
 """
 
@@ -28,13 +28,13 @@ from fabkit.constants import TOL
 CLEAN_MM = 1e-4
 
 #: Edges shorter and faces thinner than this (mm) are repaired after a union
-#: (:func:`fabkit.fab.support_mesh.repair_slivers`): a micrometre, far below print
+#: (:func:`fabkit.meshops.repair.repair_slivers`): a micrometre, far below print
 #: resolution, and ten times the support stage's own figure, so that the darts
 #: (a thin triangle with one short edge) it would try to flip are collapsed here.
 REPAIR_MM = 100 * TOL.weld_mm
 
 #: What a union must leave no slivers under (mm): the support stage's figure
-#: (:data:`fabkit.fab.support.SLIVER_MM`), so it finds nothing of ours to repair.
+#: (:data:`fabkit.fab.support.stand.SLIVER_MM`), so it finds nothing of ours to repair.
 SLIVER_MM = 10 * TOL.weld_mm
 
 #: Rounds of that repair (one fix can expose another).
@@ -217,7 +217,7 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         manifold3d's status of the union ("NoError" when valid), or of the
         first part it refused.
     """
-    from fabkit.fab.support_mesh import back_to_back, compact, repair_slivers
+    from fabkit.meshops.repair import back_to_back, compact, repair_slivers
     from fabkit.meshops import manifold as m3
 
     for p in parts:

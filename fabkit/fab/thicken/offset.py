@@ -11,7 +11,7 @@ boundary, flat or as a half-round.
 Symmetric offsets (alpha = 1/2) are only valid where the surface's
 curvature radius exceeds T/2 on both sides. Where an offset sheet folds over
 (an offset triangle turns over against its face) or the shell
-self-intersects (found by :func:`fabkit.fab.intersect.intersecting_pairs`),
+self-intersects (found by :func:`fabkit.meshops.intersect.intersecting_pairs`),
 the wall is moved to the other side: alpha's upper bound shrinks at the
 vertices of a bad outer face and its lower bound grows at those of a bad
 inner face, and alpha is refitted as a smooth field within the bounds
@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fabkit.fab import thicken_geometry as geo
+from fabkit.fab.thicken import geometry as geo
 
 #: Largest factor by which a vertex's wall is lengthened for its faces' tilt.
 MITRE_CAP = 2.0
@@ -239,7 +239,7 @@ def thicken_offset(
     ValueError
         The surface is not consistently oriented.
     """
-    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops.intersect import intersecting_pairs
 
     V = np.asarray(vertices_mm, np.float64)
     F = np.asarray(faces, np.int64)

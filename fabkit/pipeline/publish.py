@@ -1,6 +1,6 @@
 """Write a build's outputs to prints/NAME/, as a whole.
 
-The files are made in memory and handed to :func:`fabkit.printfolder.replace`,
+The files are made in memory and handed to :func:`fabkit.pipeline.printfolder.replace`,
 which writes them into a sibling folder and swaps it in by renaming, under the
 print's lock, then writes the build record (the stage keys and each file's
 size and sha256). A later build with the same keys rewrites nothing while
@@ -16,12 +16,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fabkit import __version__, printfolder
+from fabkit import __version__
+from fabkit.pipeline import printfolder
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 
 if TYPE_CHECKING:
     from fabkit.recipe import Recipe
-    from fabkit.runner import Runner
+    from fabkit.pipeline.runner import Runner
 
 #: The pictures the validate stage may render (``NAME.png``), fabkit's even when a variant has none.
 RENDER_NAMES = ("residual", "poincare", "print", "islands", "colours")
@@ -46,11 +47,11 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> 
     ``print``: the STL, 3MF, the embedded surface, the renders and report.html
     (with ``support.supports: slicer`` the 3MF also carries the PrusaSlicer
     settings validate chose, ``validate.info["handoff"]``);
-    ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.targets`),
+    ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.pipeline.targets`),
     named ``NAME-paper.pdf`` and so on; always report.json, last.
 
     Nothing is written when the folder already holds this build's files as
-    recorded (``verified``: what :func:`fabkit.printfolder.verify` said of it
+    recorded (``verified``: what :func:`fabkit.pipeline.printfolder.verify` said of it
     already, if the caller asked). Otherwise the folder is replaced as a whole
     under the print's lock; a note on ``runner.notes`` says why it was
     republished when it held a damaged copy of this build.
@@ -85,7 +86,7 @@ def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
 
 def _files(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict]:
     """The folder's files, (name, bytes) in order, and the report."""
-    from fabkit.targets import target_outputs
+    from fabkit.pipeline.targets import target_outputs
 
     files: list[tuple[str, bytes]] = []
     images: dict[str, bytes] = {}

@@ -21,7 +21,7 @@ width.
 
 Each line between tiles is one tube swept along its vertices on the sheet
 (lines meeting two by two are one tube, mitred at the corner;
-:mod:`fabkit.fab.sweep`), run on a little past its ends (``EXTEND`` of its
+:mod:`fabkit.meshops.sweep`), run on a little past its ends (``EXTEND`` of its
 width, tapering to ``TAPER``): where three meet at a tile corner, each end
 lies inside the other two, so the corner needs no joint of its own and is
 no higher than the ridges (a bump there would be a low point of the print's
@@ -83,7 +83,7 @@ def ridge_profile(height_mm: float, width_mm: float, depth_mm: float) -> tuple[n
 
 def profile_area(radius: np.ndarray, height: np.ndarray) -> float:
     """Area of the mirrored profile above the sheet (z >= 0), mm^2: the ridge's cross-section that shows."""
-    from fabkit.fab.sweep import ring
+    from fabkit.meshops.sweep import ring
 
     sec = ring(radius, height)
     # clip the polygon to z >= 0 (Sutherland-Hodgman against one line)
@@ -135,8 +135,8 @@ def ridges_on_shell(sheets, paths: list, *, height_mm: float, width_mm: float, d
         section scaled (up to 2 %), so that it meets the wall's mesh
         elsewhere (see :func:`emboss_wall`).
     """
-    from fabkit.fab.sweep import ring, ring_points, tube
-    from fabkit.fab.tile_edges import chains
+    from fabkit.meshops.sweep import ring, ring_points, tube
+    from fabkit.fab.thicken.tile_edges import chains
 
     draws = draws or {}
     used = np.unique(np.concatenate(paths)) if paths else np.zeros(0, np.int64)
@@ -181,7 +181,7 @@ def sliver_points(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.
 def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, width_mm, ridge_label: int, progress=None):
     """The wall united with its ridges, the tubes drawn again where slivers or crossings are left.
 
-    The union's slivers are repaired (:func:`fabkit.fab.sweep.union_labelled`);
+    The union's slivers are repaired (:func:`fabkit.meshops.sweep.union_labelled`);
     the few a repair cannot reach (a thin triangle whose flip would double an
     edge) would fold under a later clean-up, and now and then two nearly
     coincident faces cross by a hair. The tubes whose boxes hold one are
@@ -191,15 +191,15 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
     Returns
     -------
     vertices, faces, labels, status
-        As :func:`fabkit.fab.sweep.union_labelled`.
+        As :func:`fabkit.meshops.sweep.union_labelled`.
     ridges : Ridges
         The last draw.
     figures : dict
         ``emboss_unions`` (unions made) and ``emboss_slivers`` (faces left under
-        :data:`fabkit.fab.sweep.SLIVER_MM`).
+        :data:`fabkit.meshops.sweep.SLIVER_MM`).
     """
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.sweep import SLIVER_MM, union_labelled
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.meshops.sweep import SLIVER_MM, union_labelled
     from fabkit.meshops.manifold import NotASolid
 
     draws: dict = {}
@@ -228,7 +228,7 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
 
 
 def shell_sheets(shell_vertices: np.ndarray, n: int, one_side: bool):
-    """The sheets of a :func:`fabkit.fab.thicken.build_shell` shell for :func:`ridges_on_shell`.
+    """The sheets of a :func:`fabkit.fab.thicken.offset.build_shell` shell for :func:`ridges_on_shell`.
 
     The shell's first ``n`` vertices are the outer sheet at the surface's
     vertices (the side its normals point to), the next ``n`` the inner

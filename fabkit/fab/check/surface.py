@@ -28,9 +28,9 @@ def check_surface(
         Clearance is measured up to this distance, mm (the thicken stage
         compares it with the wall: see :func:`require_clearance`).
     size_mm, scale_mm : float or None
-        Print scale, see :func:`fabkit.fab.scale.scale_mm`.
+        Print scale, see :func:`fabkit.meshops.scale.scale_mm`.
     geodesic_edges : int
-        See :func:`fabkit.fab.clearance.clearance`.
+        See :func:`fabkit.fab.check.clearance.clearance`.
     max_examples : int
         Intersections listed in ``info["examples"]``.
     allow : bool
@@ -52,9 +52,9 @@ def check_surface(
     """
     from fabkit.artifact import Artifact
     from fabkit.errors import StageFailed
-    from fabkit.fab.clearance import clearance
-    from fabkit.fab.intersect import intersecting_pairs
-    from fabkit.fab.scale import scale_mm as _scale_mm
+    from fabkit.fab.check.clearance import clearance
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.meshops.scale import scale_mm as _scale_mm
 
     try:
         s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)

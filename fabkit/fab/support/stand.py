@@ -3,11 +3,11 @@
 :func:`stand` is the support stage's work as a pure function of a
 :class:`~fabkit.mesh.Solid`. Steps:
 
-1. rotate (:mod:`fabkit.fab.orient`: ``"auto"``, ``"flat"``, ``"none"`` or Euler degrees),
+1. rotate (:mod:`fabkit.fab.support.orient`: ``"auto"``, ``"flat"``, ``"none"`` or Euler degrees),
    centre the bounding box on x = y = 0 and put the lowest point on z = 0;
-2. plan the base (:mod:`fabkit.fab.base`) and lift the model onto it;
+2. plan the base (:mod:`fabkit.fab.support.base`) and lift the model onto it;
 3. find the support points and where each strut ends, by a ray cast straight
-   down: on the model below, on the base, or on the bed (:mod:`fabkit.fab.struts`);
+   down: on the model below, on the base, or on the bed (:mod:`fabkit.fab.support.struts`);
 4. union model, base and struts in one ``Manifold.batch_boolean(..., Add)``;
 5. repair the slivers the union leaves where struts graze the model (edges
    and face heights under :data:`SLIVER_MM`: collapsed or flipped, the mesh
@@ -29,8 +29,8 @@ import numpy as np
 
 from fabkit.constants import TOL
 from fabkit.errors import StageFailed
-from fabkit.fab.base import BaseOptions, BasePlan, plan_base
-from fabkit.fab.orient import (
+from fabkit.fab.support.base import BaseOptions, BasePlan, plan_base
+from fabkit.fab.support.orient import (
     CONTACT_MM,
     auto_orientation,
     euler_deg_from_rotation,
@@ -40,9 +40,9 @@ from fabkit.fab.orient import (
     overhang_mask,
     rotation_from_euler_deg,
 )
-from fabkit.fab.struts import StrutOptions, strut_solid, support_points
-from fabkit.fab.trees import Tree, TreeOptions, plan_trees, tree_parts
-from fabkit.fab.support_mesh import float32_collisions, needle_faces, repair_slivers, to_manifold
+from fabkit.fab.support.struts import StrutOptions, strut_solid, support_points
+from fabkit.fab.support.trees import Tree, TreeOptions, plan_trees, tree_parts
+from fabkit.meshops.repair import float32_collisions, needle_faces, repair_slivers, to_manifold
 from fabkit.mesh import Solid
 
 #: Edges shorter than this (mm) are collapsed after the union.
@@ -78,7 +78,7 @@ class StandOptions:
         "slicer" and "none" add no supports (the slicer's own are to be
         switched on; "slicer" records that the 3MF does it)
     orient : "auto", "flat", "none" or (3,) Euler angles in degrees (see
-        :func:`fabkit.fab.orient.rotation_from_euler_deg`); "auto" on a
+        :func:`fabkit.fab.support.orient.rotation_from_euler_deg`); "auto" on a
         pedestal or a rim only chooses between up and upside down; "flat" lays the
         model on its thinnest width, the better side down
     base_options, strut_options : dimensions in mm
@@ -434,7 +434,7 @@ def island_points(model, vertices: np.ndarray, points: np.ndarray, options: Stru
     """
     from scipy.spatial import cKDTree
 
-    from fabkit.report.check_layers import find_islands
+    from fabkit.report.checks.layers import find_islands
 
     lo, hi = np.asarray(model.bounding_box()[:3]), np.asarray(model.bounding_box()[3:])
     islands, step, _ = find_islands(model, ISLAND_LAYER_MM, float(lo[2]), float(hi[2]))

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fabkit.surfaces._tiling_group import _normalise, cluster, enumerate_triangles
-from fabkit.surfaces._tiling_patterns import Pattern
+from fabkit.surfaces.tiling.group import _normalise, cluster, enumerate_triangles
+from fabkit.surfaces.tiling.patterns import Pattern
 
 
 @dataclass

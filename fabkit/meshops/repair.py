@@ -334,7 +334,7 @@ def crossings_made(
     """
     from scipy.spatial import cKDTree
 
-    from fabkit.fab.intersect import intersecting_pairs
+    from fabkit.meshops.intersect import intersecting_pairs
 
     none = np.zeros((0, 2), dtype=np.int64)
     changed = ~(new_vertices[new_faces] == vertices[faces[kept]]).all(axis=(1, 2))
