@@ -153,7 +153,8 @@ def base_surface(smallest: int, cache: Path):
     """
     from fabkit.mesh import Embedding, IntrinsicMesh
     from fabkit.recipe import load_recipe
-    from fabkit.pipeline.runner import Cache, build
+    from fabkit.pipeline.cache import Cache
+    from fabkit.pipeline.runner import build
     from fabkit.surfaces import estimate_faces
 
     want = max(1500, smallest // 4)

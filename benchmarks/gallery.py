@@ -47,13 +47,16 @@ def stage_seconds(recipe_path: Path, cache_dir: Path, prints_dir: Path | None = 
     print in the table even when the code has changed since.
     """
     from fabkit.recipe import load_recipe
-    from fabkit.pipeline.runner import Cache, plan
+    from fabkit.pipeline.cache import Cache
+    from fabkit.pipeline.engine import plan
+    from fabkit.pipeline.runner import stages_to_build
 
     cache = Cache(cache_dir)
     record = (prints_dir / recipe_path.stem / ".fabkit-build.json") if prints_dir is not None else None
     built = json.loads(record.read_text()).get("keys", {}) if record is not None and record.exists() else {}
     out = {}
-    for p in plan(load_recipe(recipe_path), cache):
+    recipe = load_recipe(recipe_path)
+    for p in plan(recipe, cache, stages_to_build(recipe)):
         key = built.get(p.name, p.key)
         meta = cache.meta(p.name, key) if key else None
         if meta is not None:

@@ -99,9 +99,9 @@ def build(recipes, overrides, explain, force, until, jobs, quiet, cache_dir, pri
     def progress_factory(name):
         if live:
             return LiveProgress(console, f"{name:9s}")
-        from fabkit.pipeline.runner import _NullCtx
+        from fabkit.pipeline.engine import no_progress
 
-        return _NullCtx()
+        return no_progress(name)
 
     def on_stage(p):
         secs = f"{p.seconds:7.1f} s" if p.seconds is not None and p.status != "cached" else " " * 9

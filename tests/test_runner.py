@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from fabkit.pipeline.engine import Reason, Why
 from fabkit.pipeline.runner import build
 
 ALL = ["surface", "embed", "check", "thicken", "simplify", "support", "validate"]
@@ -76,7 +77,8 @@ def test_thickness_change_reruns_thicken_and_later_only(built):
     explained = run(recipe, tmp, overrides=["thicken.thickness_mm=2"], explain=True)
     would = {p.name: p for p in explained.stages}
     assert not would["surface"].run and not would["embed"].run
-    assert would["thicken"].run and "thickness_mm" in would["thicken"].reason
+    assert would["thicken"].run and would["thicken"].reason == Reason(Why.PARAMETERS, names=("thickness_mm",))
+    assert str(would["thicken"].reason) == "parameters changed: thickness_mm"
     changed = run(recipe, tmp, overrides=["thicken.thickness_mm=2"])
     assert changed.ran == ["thicken", "simplify", "support", "validate"]
     report = json.loads((tmp / "prints" / "tiny" / "report.json").read_text())
@@ -91,7 +93,7 @@ def test_explain_reports_reasons_without_running(tmp_path, tiny_recipe):
     res = run(tiny_recipe, tmp_path, explain=True)
     assert [p.name for p in res.stages] == ALL
     assert all(p.run for p in res.stages)
-    assert res.stages[0].reason.startswith("missing")
+    assert res.stages[0].reason.why is Why.NEVER_BUILT and str(res.stages[0].reason) == "missing (never built)"
     assert not (tmp_path / "prints").exists()
 
 
@@ -103,7 +105,7 @@ def test_corrupt_cache_entry_is_rebuilt_and_said(built):
     data = art.read_bytes()
     art.write_bytes(data[: len(data) // 2])
     explained = run(recipe, tmp, explain=True)
-    assert "corrupt" in {p.name: p for p in explained.stages}["thicken"].reason
+    assert {p.name: p for p in explained.stages}["thicken"].reason.why is Why.CORRUPT
     res = run(recipe, tmp, force=False)
     assert "thicken" in res.ran
     assert {p.name: p for p in res.stages}["thicken"].status == "rebuilt"
@@ -162,7 +164,7 @@ def test_a_rebuilt_embedding_equal_to_the_last_stops_the_rebuild_there(built, tm
     status = {p.name: p.status for p in res.stages}
     assert status["embed"] == "ran"
     assert [s for s in ALL if status[s] != "cached"] == ["embed"], status
-    assert {p.name: p.reason for p in res.stages}["thicken"] == "up to date (upstream unchanged)"
+    assert {p.name: p.reason for p in res.stages}["thicken"] == Reason(Why.UPSTREAM_UNCHANGED)
     report = json.loads((tmp_path / "prints" / "tiny" / "report.json").read_text())
     assert report["embed"]["seconds"] > 0 and report["thicken"]["seconds"] >= 0  # the timings still reach the report
 

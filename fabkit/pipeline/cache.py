@@ -14,14 +14,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
-
 from fabkit import __version__
 from fabkit.artifact import Artifact, atomic_write_bytes, load, save
 from fabkit.errors import CacheCorrupt, OutputError, RecipeError
-
-if TYPE_CHECKING:
-    from fabkit.pipeline.runner import StagePlan
 
 
 class Cache:
@@ -91,13 +86,9 @@ class Cache:
             if isinstance(entry, dict) and isinstance(entry.get("params", {}), dict) and isinstance(entry.get("inputs", {}), dict)
         }
 
-    def write_record(self, name: str, plans: "list[StagePlan]") -> None:
-        """Update the recipe's record with the stages resolved; nothing is written when it is unchanged."""
-        record = {
-            p.name: {"key": p.key, "version": p.version, "params": p.params, "inputs": p.inputs}
-            for p in plans
-            if p.key is not None and p.status in ("cached", "ran", "rebuilt")
-        }
+    def write_record(self, name: str, record: dict[str, dict]) -> None:
+        """Update the recipe's record with the stages resolved (``{stage: {"key", "version", "params", "inputs"}}``,
+        :func:`fabkit.pipeline.engine.records`); nothing is written when it is unchanged."""
         old = self.last_record(name)
         merged = {**old, **record}
         if merged == old and self.record_path(name).is_file():

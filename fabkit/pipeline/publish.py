@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -21,8 +21,11 @@ from fabkit.pipeline import printfolder
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 
 if TYPE_CHECKING:
+    from fabkit.artifact import Artifact
     from fabkit.recipe import Recipe
-    from fabkit.pipeline.runner import Runner
+
+#: a stage's name -> its artifact (loaded from the cache or run as it is asked for)
+Loader = Callable[[str], "Artifact"]
 
 #: The pictures the validate stage may render (``NAME.png``), fabkit's even when a variant has none.
 RENDER_NAMES = ("residual", "poincare", "print", "islands", "colours")
@@ -41,7 +44,9 @@ def outputs_for(name: str) -> list[str]:
 TARGET_EXTENSIONS = ("pdf", "svg", "txt", "png")
 
 
-def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> tuple[list[Path], dict, bool]:
+def publish(
+    recipe: "Recipe", keys: dict[str, str | None], load: Loader, folder: Path, verified=None, notes: list[str] | None = None
+) -> tuple[list[Path], dict, bool]:
     """Write what the recipe's ``make`` targets produce and the report; returns (paths, report, whether anything was written).
 
     ``print``: the STL, 3MF, the embedded surface, the renders and report.html
@@ -53,26 +58,29 @@ def publish(recipe: "Recipe", runner: "Runner", folder: Path, verified=None) -> 
     Nothing is written when the folder already holds this build's files as
     recorded (``verified``: what :func:`fabkit.pipeline.printfolder.verify` said of it
     already, if the caller asked). Otherwise the folder is replaced as a whole
-    under the print's lock; a note on ``runner.notes`` says why it was
+    under the print's lock; a note appended to ``notes`` says why it was
     republished when it held a damaged copy of this build.
+
+    ``keys``: every stage built and its cache key, in order (the print's
+    build record); ``load``: a stage's artifact by name.
     """
     folder = Path(folder)
     prints, name = folder.parent, folder.name
-    keys = {stage: runner.plans[stage].key for stage in runner.order}
+    notes = notes if notes is not None else []
     why, report = verified if verified is not None else printfolder.verify(folder, keys, read="report.json")
     # up to date, and nobody replacing it: a build publishing this print right now (another variant)
     # is waited for, and what it leaves is checked again under the lock
     if why is None and not printfolder.has_leftovers(prints, name) and not printfolder.is_busy(prints, name):
         return _up_to_date(folder, report)
     with printfolder.locked(prints, name):
-        runner.notes.extend(printfolder.recover(prints, name))
+        notes.extend(printfolder.recover(prints, name))
         why, report = printfolder.verify(folder, keys, read="report.json")
         if why is None:  # another build published the same print while this one waited for the lock
             return _up_to_date(folder, report)
         record = printfolder.read_record(folder)
         if record is not None and record["keys"] == keys:
-            runner.notes.append(f"{folder}/: {why}; republished")
-        files, report = _files(recipe, runner)
+            notes.append(f"{folder}/: {why}; republished")
+        files, report = _files(recipe, keys, load)
         owned = set(outputs_for(recipe.name)) | {f"{n}.png" for n in RENDER_NAMES}
         printfolder.replace(prints, name, files, keys, owned)
     return [folder / f for f, _ in files], report, True
@@ -84,17 +92,17 @@ def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
     return [folder / f for f in files], json.loads(report), False
 
 
-def _files(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict]:
+def _files(recipe: "Recipe", keys: dict, load: Loader) -> tuple[list[tuple[str, bytes]], dict]:
     """The folder's files, (name, bytes) in order, and the report."""
     from fabkit.pipeline.targets import target_outputs
 
     files: list[tuple[str, bytes]] = []
     images: dict[str, bytes] = {}
     if "print" in recipe.make:
-        files, report, images = _print_outputs(recipe, runner)
+        files, report, images = _print_outputs(recipe, load)
     else:
-        report = compose_plain_report(recipe, runner)
-    extra, sections = target_outputs(recipe, runner)
+        report = compose_plain_report(recipe, keys, load)
+    extra, sections = target_outputs(recipe, load)
     files += extra
     report.update(sections)
     report["make"] = list(recipe.make)
@@ -106,13 +114,13 @@ def _files(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]],
     return files, report
 
 
-def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, bytes]], dict, dict[str, bytes]]:
+def _print_outputs(recipe: "Recipe", load: Loader) -> tuple[list[tuple[str, bytes]], dict, dict[str, bytes]]:
     """The print's files (STL, 3MF, PLY, renders), its report and the renders by name."""
-    surface = IntrinsicMesh.from_artifact(runner.artifact("surface"))
-    embedding = Embedding.from_artifact(runner.artifact("embed"))
-    final = Solid.from_artifact(runner.artifact("support"))
-    validate = runner.artifact("validate")
-    report = compose_report(recipe, runner, surface, embedding, final, validate.info)
+    surface = IntrinsicMesh.from_artifact(load("surface"))
+    embedding = Embedding.from_artifact(load("embed"))
+    final = Solid.from_artifact(load("support"))
+    validate = load("validate")
+    report = compose_report(recipe, load, surface, embedding, final, validate.info)
 
     from fabkit.io.ply import surface_ply_bytes
     from fabkit.io.stl import stl_bytes
@@ -123,7 +131,7 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
 
     label_names = final.info.get("label_names") or surface.label_names
     handoff = validate.info.get("handoff") or {}  # support.supports: slicer: the 3MF switches the slicer's supports on
-    regions = model_regions(runner.artifact("simplify"))  # base and supports print with extruder 1, unpainted
+    regions = model_regions(load("simplify"))  # base and supports print with extruder 1, unpainted
     files: list[tuple[str, bytes]] = [
         (f"{recipe.name}.stl", stl_bytes(final.vertices, final.faces)),
         (
@@ -147,7 +155,7 @@ def _print_outputs(recipe: "Recipe", runner: "Runner") -> tuple[list[tuple[str, 
     return files, report, images
 
 
-def _colour_regions(final: Solid, runner: "Runner") -> dict:
+def _colour_regions(final: Solid, load: Loader) -> dict:
     """``filaments`` the 3MF needs and ``colour_regions``, the painted regions' names in extruder order."""
     from fabkit.io.threemf import region_extruders
     from fabkit.report.validate import model_regions
@@ -155,7 +163,7 @@ def _colour_regions(final: Solid, runner: "Runner") -> dict:
     names = list(final.info.get("label_names") or [])
     n = max(len(names), int(final.face_labels.max(initial=-1)) + 1)
     names += [f"region {i}" for i in range(len(names), n)]
-    extruder = region_extruders(final.face_labels, n, model_regions(runner.artifact("simplify")))
+    extruder = region_extruders(final.face_labels, n, model_regions(load("simplify")))
     order = np.argsort(extruder, kind="stable")
     painted = [names[i] for i in order if extruder[i]]
     return {"filaments": max(1, len(painted)), "colour_regions": painted}
@@ -169,7 +177,7 @@ def _plain(obj):
     return str(obj)
 
 
-def compose_plain_report(recipe, runner) -> dict:
+def compose_plain_report(recipe, keys: dict, load: Loader) -> dict:
     """report.json of a build that makes no print: the recipe, the surface when it was meshed, no checks."""
     report: dict = {
         "fabkit_version": __version__,
@@ -177,18 +185,18 @@ def compose_plain_report(recipe, runner) -> dict:
         "checks": [],
         "ok": True,
     }
-    if "surface" in runner.plans:
-        surface = IntrinsicMesh.from_artifact(runner.artifact("surface"))
+    if "surface" in keys:
+        surface = IntrinsicMesh.from_artifact(load("surface"))
         info = {k: v for k, v in surface.to_artifact().info.items() if not isinstance(v, list) or len(v) < 64}
         info.update({"kind": recipe.surface.kind, "vertices": int(surface.n_vertices), "faces": int(len(surface.faces))})
         report["surface"] = info
     return report
 
 
-def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding, final: Solid, validate_info: dict) -> dict:
+def compose_report(recipe, load: Loader, surface: IntrinsicMesh, embedding: Embedding, final: Solid, validate_info: dict) -> dict:
     """report.json: one section per stage plus the print and the checks."""
     # each section: the stage's figures and its own timings (kept out of the artifact's digest)
-    stage_info = {name: {**runner.artifact(name).info, **runner.artifact(name).timings} for name in ("check", "thicken", "simplify", "support")}
+    stage_info = {name: {**load(name).info, **load(name).timings} for name in ("check", "thicken", "simplify", "support")}
     edges = surface.spring_kind == EDGE
     surf_info = {k: v for k, v in surface.to_artifact().info.items() if not isinstance(v, list) or len(v) < 64}
     surf_info.update(
@@ -208,7 +216,7 @@ def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding,
         "fabkit_version": __version__,
         "recipe": {"name": recipe.name, "file": str(recipe.path) if recipe.path else None, "settings": recipe.dump()},
         "surface": surf_info,
-        "embed": {**embedding.info, **runner.artifact("embed").timings},
+        "embed": {**embedding.info, **load("embed").timings},
         "check": stage_info["check"],
         "thicken": thicken,
         "simplify": stage_info["simplify"],
@@ -220,7 +228,7 @@ def compose_report(recipe, runner, surface: IntrinsicMesh, embedding: Embedding,
             "extents_mm": [round(float(e), 3) for e in extents],
             "faces": int(len(final.faces)),
             "min_z_mm": float(final.vertices[:, 2].min()) if len(final.vertices) else None,
-            **_colour_regions(final, runner),
+            **_colour_regions(final, load),
         },
         "validate": {k: v for k, v in validate_info.items() if k != "checks"},
         "checks": checks,

@@ -1,56 +1,34 @@
-"""The Makefile-style runner.
+"""The build around the engine: ``fabkit build`` and ``fabkit clean``.
 
-Call flow: ``build`` loads the recipe, then ``plan`` computes, per stage in
-order, the cache key (stage name, version, effective parameters, upstream
-artifacts' digests) and the reason it would run; ``execute`` walks the plan,
-loading cached artifacts (rebuilding any that fail their digest) and running
-the stages whose entry is missing; ``publish`` replaces prints/NAME/ as a whole
-from the artifacts. Only the stages that the recipe's ``make`` targets need
-are planned (``make: [crochet]`` runs the crochet stage alone, ``paper``
-surface and paper). The cache is content-addressed: ``CACHE/<stage>/<key>.art``
-holds the artifact and ``<key>.json`` its digest, size and timing; a record
-per recipe (``CACHE/recipes/<name>.json``) remembers what was built last, so
+Call flow: ``build`` loads the recipe, picks the stages that the recipe's
+``make`` targets need (``make: [crochet]`` runs the crochet stage alone,
+``paper`` surface and paper; ``--until`` cuts the list), has
+:func:`fabkit.pipeline.engine.plan` plan them over the cache and an
+:class:`~fabkit.pipeline.engine.Engine` run them, writes the recipe's build
+record, and hands the keys and the engine's artifacts to
+:func:`fabkit.pipeline.publish.publish`, which replaces prints/NAME/ as a
+whole. The cache is content-addressed: ``CACHE/<stage>/<key>.art`` holds the
+artifact and ``<key>.json`` its digest, size and timing; a record per recipe
+(``CACHE/recipes/<name>.json``) remembers what was built last, so
 ``--explain`` can say *why* a stage reruns.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
-import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
 
-from fabkit.artifact import Artifact, canonical_json
+from fabkit.errors import FabkitError, OutputError, RecipeError, StageFailed
 from fabkit.pipeline.cache import Cache
+from fabkit.pipeline.engine import Engine, StagePlan, Status, no_progress, plan, records
 from fabkit.pipeline.folders import require_writable
-from fabkit.errors import CacheCorrupt, FabkitError, OutputError, RecipeError, StageFailed
-from fabkit.progress import NullProgress, Progress
 from fabkit.recipe import Recipe, load_recipe
-from fabkit.stages import BY_NAME, STAGE_NAMES, STAGES, stages_for
+from fabkit.stages import BY_NAME, STAGE_NAMES, StageSpec, stages_for
 
 CACHE_DIR = Path(".fabkit-cache")
 PRINTS_DIR = Path("prints")
-
-
-@dataclass
-class StagePlan:
-    """What the runner knows of one stage before running it."""
-
-    name: str
-    key: str | None  # None when an upstream stage must run first (its digest is unknown)
-    params: dict
-    version: int
-    inputs: dict[str, str | None]
-    run: bool
-    reason: str
-    digest: str | None = None  # of the cached artifact, when there is one
-    seconds: float | None = None  # how long it ran (this build or when cached)
-    status: str = "pending"  # cached | ran | rebuilt | failed | skipped
-    corrupt: bool = False  # its cache entry was found damaged: it is rebuilt
 
 
 @dataclass
@@ -69,162 +47,14 @@ class BuildResult:
 
     @property
     def ran(self) -> list[str]:
-        return [s.name for s in self.stages if s.status in ("ran", "rebuilt")]
+        return [s.name for s in self.stages if s.status in (Status.RAN, Status.REBUILT)]
 
 
-def _stage_key(name: str, version: int, params: dict, inputs: dict[str, str]) -> str:
-    text = canonical_json({"stage": name, "version": version, "params": params, "inputs": inputs})
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-def _changed_keys(old: Any, new: Any, prefix: str = "") -> list[str]:
-    if isinstance(old, dict) and isinstance(new, dict):
-        out: list[str] = []
-        for k in sorted(set(old) | set(new)):
-            out += _changed_keys(old.get(k), new.get(k), f"{prefix}{k}.")
-        return out
-    return [] if old == new else [prefix.rstrip(".")]
-
-
-def _why(stage: str, params: dict, version: int, inputs: dict, last: dict) -> str:
-    """The reason a stage with no cache entry must run, from what was built last."""
-    prev = last.get(stage)
-    if not prev:
-        return "missing (never built)"
-    if prev.get("version") != version:
-        return f"code version changed ({prev.get('version')} -> {version})"
-    changed = _changed_keys(prev.get("params", {}), params)
-    if changed:
-        shown = ", ".join(changed[:4]) + (", ..." if len(changed) > 4 else "")
-        return f"parameters changed: {shown}"
-    moved = [k for k in inputs if prev.get("inputs", {}).get(k) != inputs[k]]
-    if moved:
-        return f"upstream changed: {', '.join(moved)}"
-    return "missing (cache entry removed)"
-
-
-def plan(recipe: Recipe, cache: Cache, *, force: bool = False, until: str | None = None) -> list[StagePlan]:
-    """Per stage that the recipe's ``make`` targets need, its key and whether it must run, and why."""
-    last = cache.last_record(recipe.name)
-    plans: dict[str, StagePlan] = {}
-    stop = STAGE_NAMES.index(until) + 1 if until else len(STAGES)
-    needed = set(stages_for(recipe.make))
-    for spec in STAGES[:stop]:
-        if spec.name not in needed:
-            continue
-        mod = spec.module
-        params = mod.params(recipe)
-        params = json.loads(canonical_json(params))
-        inputs = {n: plans[n].digest if not plans[n].run else None for n in spec.needs}
-        version = int(mod.VERSION)
-        pending = [n for n, d in inputs.items() if d is None]
-        if pending:
-            reason = f"upstream reruns: {', '.join(pending)}" if last.get(spec.name) else "missing (never built)"
-            plans[spec.name] = StagePlan(spec.name, None, params, version, inputs, True, reason)
-            continue
-        key = _stage_key(spec.name, version, params, inputs)
-        meta = cache.meta(spec.name, key)
-        corrupt = False
-        if force:
-            run, reason = True, "forced (--force)"
-        elif meta is not None:
-            run, reason = False, "up to date"
-        elif cache.exists_but_damaged(spec.name, key):
-            run, reason, corrupt = True, "cache entry corrupt (truncated or altered): rebuilding", True
-        else:
-            run, reason = True, _why(spec.name, params, version, inputs, last)
-        p = StagePlan(spec.name, key, params, version, inputs, run, reason, corrupt=corrupt)
-        if meta is not None and not force:
-            p.digest = meta["digest"]
-            p.seconds = meta.get("seconds")
-        plans[spec.name] = p
-    return list(plans.values())
-
-
-class Runner:
-    """Executes a plan: loads what is cached, runs what is not, in stage order."""
-
-    def __init__(self, recipe: Recipe, cache: Cache, plans: list[StagePlan], *, force=False, progress_factory=None, on_stage=None):
-        self.recipe = recipe
-        self.force = force
-        self.cache = cache
-        self.plans = {p.name: p for p in plans}
-        self.order = [p.name for p in plans]
-        self.artifacts: dict[str, Artifact] = {}
-        self.progress_factory: Callable[[str], Any] = progress_factory or (lambda name: _NullCtx())
-        self.on_stage = on_stage or (lambda plan: None)
-        self.notes: list[str] = []
-
-    def artifact(self, name: str) -> Artifact:
-        """The stage's artifact, from memory, the cache, or by running it."""
-        if name in self.artifacts:
-            return self.artifacts[name]
-        p = self.plans[name]
-        if not p.run and p.key is not None:
-            try:
-                art = self.cache.load(name, p.key)
-                self.artifacts[name] = art
-                return art
-            except CacheCorrupt as exc:
-                self.notes.append(f"{name}: cache entry corrupt ({exc}); rebuilt")
-                p.run, p.reason, p.corrupt = True, "cache entry corrupt: rebuilt", True
-        self._run(p)
-        return self.artifacts[name]
-
-    def _run(self, p: StagePlan) -> None:
-        spec = BY_NAME[p.name]
-        inputs = {n: self.artifact(n) for n in spec.needs}
-        digests = {n: self.plans[n].digest for n in spec.needs}
-        if p.key is None or digests != p.inputs:
-            p.inputs = digests
-            p.key = _stage_key(p.name, p.version, p.params, digests)
-            meta = self.cache.meta(p.name, p.key)
-            if meta is not None and not self.force:
-                # early cutoff: the upstream rebuilt to the same content as before
-                try:
-                    self.artifacts[p.name] = self.cache.load(p.name, p.key)
-                    p.digest, p.run, p.status, p.reason = meta["digest"], False, "cached", "up to date (upstream unchanged)"
-                    p.seconds = meta.get("seconds")
-                    self.on_stage(p)
-                    return
-                except CacheCorrupt:
-                    pass
-        t0 = time.perf_counter()
-        with self.progress_factory(p.name) as progress:
-            try:
-                art = spec.module.run(p.params, inputs, progress)
-            except FabkitError:
-                p.status = "failed"
-                raise
-        p.seconds = time.perf_counter() - t0
-        p.digest = self.cache.store(p.name, p.key, art, p.seconds)
-        p.status = "rebuilt" if p.corrupt else "ran"
-        self.artifacts[p.name] = art
-        self.on_stage(p)
-
-    def execute(self, load_cached: bool = True) -> None:
-        """Resolve every stage in order, reporting each once through ``on_stage``.
-
-        With ``load_cached`` (whenever a stage runs or the outputs must be
-        written), a cached stage's artifact is loaded, and so checked against
-        its digest, before the stage is reported: an entry found damaged is
-        rebuilt and reported once, as rebuilt, not first as cached.
-        """
-        for name in self.order:
-            p = self.plans[name]
-            if p.run or load_cached:
-                self.artifact(name)
-            if p.status == "pending":  # came from the cache (a run reports itself)
-                p.status = "cached"
-                self.on_stage(p)
-
-
-class _NullCtx(NullProgress):
-    def __enter__(self) -> Progress:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        return None
+def stages_to_build(recipe: Recipe, until: str | None = None) -> list[StageSpec]:
+    """The stages the recipe's ``make`` targets need, in order, up to ``until`` when given."""
+    names = stages_for(recipe.make)
+    stop = STAGE_NAMES.index(until) if until is not None else len(STAGE_NAMES)
+    return [BY_NAME[n] for n in names if STAGE_NAMES.index(n) <= stop]
 
 
 def build(
@@ -276,7 +106,8 @@ def build(
     cache = Cache(Path(cache_dir) if cache_dir else CACHE_DIR)
     prints = Path(prints_dir) if prints_dir else PRINTS_DIR
     try:
-        plans = plan(recipe, cache, force=force, until=until)
+        stages = stages_to_build(recipe, until)
+        plans = plan(recipe, cache, stages, force=force)
     except FabkitError as exc:
         result.ok, result.error, result.exit_code = False, str(exc), exc.exit_code
         return result
@@ -292,7 +123,7 @@ def build(
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}; nothing was built"
         return result
-    runner = Runner(recipe, cache, plans, force=force, progress_factory=progress_factory, on_stage=on_stage)
+    runner = Engine(cache, plans, stages, force=force, progress_factory=progress_factory or no_progress, on_stage=on_stage or (lambda plan: None))
     try:
         published = _published(plans, until, result.folder)
         # cached artifacts are read when a stage runs or the outputs must be written
@@ -302,13 +133,13 @@ def build(
         _finish(cache, recipe, plans, runner, result)
         return result
     except StageFailed as exc:
-        failed = next((p.name for p in plans if p.status == "failed"), "?")
+        failed = next((p.name for p in plans if p.status is Status.FAILED), "?")
         result.ok, result.exit_code = False, 1
         result.error = f"{recipe.path}: stage {failed} failed: {exc}"
         _finish(cache, recipe, plans, runner, result)
         return result
     except FabkitError as exc:
-        failed = next((p.name for p in plans if p.status == "failed"), "?")
+        failed = next((p.name for p in plans if p.status is Status.FAILED), "?")
         result.ok, result.exit_code = False, exc.exit_code
         result.error = f"{recipe.path}: stage {failed}: {exc}"
         _finish(cache, recipe, plans, runner, result)
@@ -321,7 +152,7 @@ def build(
 
     seen = len(runner.notes)
     try:
-        result.outputs, result.report, result.published = publish(recipe, runner, prints / recipe.name, verified=published)
+        result.outputs, result.report, result.published = publish(recipe, runner.keys, runner.artifact, prints / recipe.name, verified=published, notes=runner.notes)
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
         return result
@@ -345,9 +176,9 @@ def _published(plans: list[StagePlan], until: str | None, folder: Path) -> tuple
     return verify(folder, {p.name: p.key for p in plans}, read="report.json")
 
 
-def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Runner, result: BuildResult) -> None:
+def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Engine, result: BuildResult) -> None:
     try:
-        cache.write_record(recipe.name, plans)
+        cache.write_record(recipe.name, records(plans))
     except OutputError as exc:  # the record only explains reruns; the build's own error, if any, says more
         runner.notes.append(f"the build record was not updated: {exc}")
     result.notes.extend(runner.notes)

@@ -27,8 +27,9 @@ def artifact_files(art: Artifact) -> list[tuple[str, bytes]]:
     return [(name, art.arrays[PREFIX + name].tobytes()) for name in art.info.get("files", [])]
 
 
-def target_outputs(recipe, runner) -> tuple[list[tuple[str, bytes]], dict]:
-    """The files (``NAME-<name>``, bytes) and report sections of the recipe's targets other than ``print``."""
+def target_outputs(recipe, load) -> tuple[list[tuple[str, bytes]], dict]:
+    """The files (``NAME-<name>``, bytes) and report sections of the recipe's targets other than ``print``;
+    ``load``: a stage's artifact by name."""
     from fabkit.stages import TARGETS
 
     files: list[tuple[str, bytes]] = []
@@ -37,7 +38,7 @@ def target_outputs(recipe, runner) -> tuple[list[tuple[str, bytes]], dict]:
         if target == "print":
             continue
         for stage in TARGETS[target]:
-            art = runner.artifact(stage)
+            art = load(stage)
             files += [(f"{recipe.name}-{name}", data) for name, data in artifact_files(art)]
             sections[target] = dict(art.info.get("report", {}))
     return files, sections

@@ -130,21 +130,35 @@ def _fidelity(inputs: dict[str, Artifact]):
     return check_fidelity(embed.info, res, scale, mean_edge), surface, embed, res
 
 
-def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifact:
+def validate(
+    section: Any,
+    inputs: dict[str, Artifact],
+    progress=None,
+    *,
+    reach_mm: float | None = None,
+    supports_in_slicer: bool = False,
+    handoff_overhang_deg: float | None = None,
+    support_settings: dict | None = None,
+) -> Artifact:
     """Check the final print and render the report's pictures.
 
     Parameters
     ----------
-    params : dict
-        The validate section (``printer``, ``material``, ``slicer``,
-        ``renders``) plus ``support_reach_mm`` (how far a strut tip holds up
-        an overhang, mm; None without struts), ``supports_in_slicer``
-        (overhangs and islands warn instead of failing) and
-        ``handoff_overhang_deg`` (``support.supports: slicer``: the overhang
-        limit, degrees from the vertical, of the hand-off's settings).
+    section : fabkit.stages.validate.Section
+        The recipe's validate section, parsed by the stage (``printer``,
+        ``material``, ``slicer``, ``renders``).
     inputs : dict of Artifact
         By stage name; ``support`` is required.
     progress : fabkit.progress.Progress, optional
+    reach_mm : float or None
+        How far a strut tip holds up an overhang, mm; None without struts.
+    supports_in_slicer : bool
+        Overhangs and islands warn instead of failing.
+    handoff_overhang_deg : float or None
+        ``support.supports: slicer``: the overhang limit, degrees from the
+        vertical, of the hand-off's settings.
+    support_settings : dict or None
+        The support section's keys that the hints must not propose again.
 
     Returns
     -------
@@ -160,28 +174,21 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
     from fabkit.mesh import Solid
     from fabkit.report.checks import run_checks
     from fabkit.report.limits import resolve_material, resolve_printer
-    from fabkit.stages.validate import Section
 
-    p = dict(params)
-    reach = p.pop("support_reach_mm", None)
-    in_slicer = bool(p.pop("supports_in_slicer", False))
-    handoff_deg = p.pop("handoff_overhang_deg", None)
-    settings = p.pop("support_settings", None)
-    section = Section(**p)
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
     material = resolve_material(section.material, profile=section.printer.profile)
     handoff = None
-    if handoff_deg is not None and printer["profile"] == "fdm":
+    if handoff_overhang_deg is not None and printer["profile"] == "fdm":
         from fabkit.io.slicer_config import handoff_settings
 
         bx, by, _ = printer["bed_mm"]
-        handoff = {"settings": handoff_settings(printer, material, handoff_deg), "offset_mm": [bx / 2, by / 2, 0.0]}
+        handoff = {"settings": handoff_settings(printer, material, handoff_overhang_deg), "offset_mm": [bx / 2, by / 2, 0.0]}
     final = Solid.from_artifact(inputs["support"])
     pm = print_mesh(final)
-    pm.anchor_reach_mm = float(reach) if reach else 0.0
+    pm.anchor_reach_mm = float(reach_mm) if reach_mm else 0.0
     run = run_checks(
         pm, printer, material, slicer=section.slicer, progress=progress,
-        supports_in_slicer="slicer" if handoff_deg is not None else in_slicer,
+        supports_in_slicer="slicer" if handoff_overhang_deg is not None else bool(supports_in_slicer),
         handoff=handoff["settings"] if handoff else None,
     )
     checks = list(run.checks)
@@ -190,7 +197,7 @@ def validate(params: dict, inputs: dict[str, Artifact], progress=None) -> Artifa
         found, surface, embed, res = _fidelity(inputs)
         checks.append(found.entry)
     ok = all(c["status"] != "fail" for c in checks)
-    add_hints(checks, settings)
+    add_hints(checks, support_settings)
 
     mat_info: dict[str, Any] = dict(material)
     for c in checks:

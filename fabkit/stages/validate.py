@@ -79,4 +79,11 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     """Check the support stage's print; see :func:`fabkit.report.validate.validate`."""
     from fabkit.report.validate import validate
 
-    return validate(params, inputs, progress)
+    p = dict(params)
+    extras = {
+        "reach_mm": p.pop("support_reach_mm", None),
+        "supports_in_slicer": bool(p.pop("supports_in_slicer", False)),
+        "handoff_overhang_deg": p.pop("handoff_overhang_deg", None),
+        "support_settings": p.pop("support_settings", None),
+    }
+    return validate(Section(**p), inputs, progress, **extras)
