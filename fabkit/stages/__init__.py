@@ -3,7 +3,9 @@
 Each stage lives in ``fabkit/stages/<name>.py`` and provides:
 
 * ``VERSION: int``: bump it when the stage's output changes for the same input,
-  so the runner rebuilds cached results;
+  so the runner rebuilds cached results (``tests/test_stage_versions.py``
+  fails when the code a stage runs changes and its VERSION does not; then
+  ``python tests/codegraph.py --update`` records the code anew);
 * ``Section``: the pydantic model of its recipe section (every key optional,
   with a default and a description, which the recipe reference is made from);
 * ``params(recipe) -> dict``: the effective, JSON-able parameters the stage
