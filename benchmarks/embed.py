@@ -29,7 +29,8 @@ import numpy as np
 
 from fabkit.embedding.driver import EmbedOptions, embed
 from fabkit.embedding.energy import Energy, Springs
-from fabkit.embedding.quality import dihedral_deg, intersecting_faces, relative_residual, rms_max
+from fabkit.embedding.quality import dihedral_deg, relative_residual, rms_max
+from fabkit.meshops.intersect import intersecting_faces
 from fabkit.embedding.solvers import lipschitz_estimate
 from fabkit.embedding.start import poincare
 from fabkit.mesh import BEND, EDGE

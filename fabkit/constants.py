@@ -1,4 +1,4 @@
-"""Numeric tolerances and printer profiles, in one place."""
+"""Numeric tolerances and printer profiles, in one place: every module reads :data:`TOL`."""
 
 from __future__ import annotations
 
@@ -12,8 +12,28 @@ class Tolerances:
     residual_max: float = 2e-2
     #: default face budget of a recipe's intrinsic mesh, checked before meshing
     face_budget: int = 2_000_000
-    #: vertices closer than this (mm) are merged when welding a solid
+    #: vertices closer than this (mm) are merged when welding a solid; a face of less area is degenerate
     weld_mm: float = 1e-5
+    #: edges shorter than this (mm) are merged after a boolean union (sweeps, supports)
+    clean_mm: float = 1e-4
+    #: outline vertices closer than this (mm) are merged after a polygon offset (Clipper's offsets
+    #: leave near-duplicates that would weld together in a float32 STL): the base plate
+    outline_clean_mm: float = 1e-3
+    #: what a union must leave no edge shorter nor face thinner than (mm): ten times the weld
+    #: tolerance that the degenerate check uses
+    sliver_mm: float = 10 * 1e-5
+    #: edges shorter and faces thinner than this (mm) are repaired after a sweep's union: a
+    #: micrometre, far below print resolution, and ten times ``sliver_mm``, so that the darts
+    #: (a thin triangle with one short edge) a later repair would try to flip are collapsed
+    repair_mm: float = 100 * 1e-5
+    #: rays cast inward from random surface points to measure a wall
+    wall_samples: int = 2000
+    #: a wall's rays stop at this many wall thicknesses (a wall is measured, not the model across)
+    wall_ray_reach: float = 5.0
+    #: a swept ridge or strut runs on past its ends by this fraction of its width ...
+    sweep_extend: float = 0.125
+    #: ... narrowing to this, so that where three meet each end stays inside the other two
+    sweep_taper: float = 0.9
 
 
 TOL = Tolerances()

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from fabkit.embedding.driver import EmbedOptions, embed, select_pins
-from fabkit.embedding.quality import intersecting_faces, relative_residual, rms_max
+from fabkit.embedding.quality import relative_residual, rms_max
+from fabkit.meshops.intersect import intersecting_faces
 from fabkit.mesh import EDGE
 from fabkit.surfaces import annulus, disk, generate, pseudosphere
 

@@ -65,10 +65,11 @@ def test_emboss_adds_ridge_length_times_cross_section_less_the_corners(flat):
     is in all three; each end runs on past the corner inside the other two,
     adding nothing). Every polytope's volume by scipy's half-space
     intersection, not by manifold3d. Where a line meets the rim it runs on
-    past the wall's edge by EXTEND of its width: at most its whole section
+    past the wall's edge by TOL.sweep_extend of its width: at most its whole section
     times that, the upper bound. Dropping one of the 12 lines (8 %) fails.
     """
-    from fabkit.fab.thicken.emboss import DEPTH_FRACTION, EXTEND, profile_area, ridge_profile
+    from fabkit.constants import TOL
+    from fabkit.fab.thicken.emboss import DEPTH_FRACTION, profile_area, ridge_profile
     from fabkit.meshops.sweep import ring
     from polytopes import convex_volume, prism_halfspaces
 
@@ -108,7 +109,7 @@ def test_emboss_adds_ridge_length_times_cross_section_less_the_corners(flat):
     lower = length * section - 2 * overlap
     R = ring(*profile)
     full = 0.5 * abs(np.dot(R[:, 0], np.roll(R[:, 1], -1)) - np.dot(R[:, 1], np.roll(R[:, 0], -1)))  # above and below
-    upper = lower + 2 * len(rim) * full * EXTEND * W_MM
+    upper = lower + 2 * len(rim) * full * TOL.sweep_extend * W_MM
     added = sol.info["volume_mm3"] - plain.info["volume_mm3"]
     assert lower * (1 - 1e-6) <= added <= upper
     assert upper - lower < 0.03 * lower

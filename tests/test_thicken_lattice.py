@@ -7,7 +7,8 @@ import pytest
 
 from fabkit.errors import RecipeError, StageFailed
 from fabkit.meshops.intersect import intersecting_pairs
-from fabkit.fab.thicken.lattice import AROUND, TAPER, lattice_solid
+from fabkit.constants import TOL
+from fabkit.fab.thicken.lattice import AROUND, lattice_solid
 from fabkit.meshops.solidify import inspect_solid
 from thicken_samples import as_pipeline, height_field
 from fabkit.mesh import Embedding
@@ -110,9 +111,9 @@ def test_lattice_walls_are_the_strut_across_its_flats(hexagons):
     _, sol = hexagons
     across_flats = STRUT_MM * np.cos(np.pi / AROUND)
     # Almost everywhere the wall is the polygon across its flats; only where a strut's
-    # end, narrowed by TAPER, comes out of a joint may a ray find it thinner.
+    # end, narrowed by TOL.sweep_taper, comes out of a joint may a ray find it thinner.
     assert sol.info["wall_p01_mm"] >= 0.99 * across_flats
-    assert sol.info["wall_min_mm"] >= 0.99 * TAPER * across_flats
+    assert sol.info["wall_min_mm"] >= 0.99 * TOL.sweep_taper * across_flats
     assert sol.info["wall_min_mm"] >= 0.9 * STRUT_MM
     assert len(intersecting_pairs(sol.vertices, sol.faces)) == 0
 

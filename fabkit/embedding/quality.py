@@ -1,4 +1,4 @@
-"""Figures of merit of an embedding: residuals, dihedral angles, clearance, crossing faces."""
+"""Figures of merit of an embedding: residuals, dihedral angles, clearance (crossing faces: :mod:`fabkit.meshops.intersect`)."""
 
 from __future__ import annotations
 
@@ -94,62 +94,3 @@ def min_far_distance(x: np.ndarray, exclusion: float, pair_distance, radius: flo
                 return float(np.min(np.linalg.norm(x[p[:, 0]] - x[p[:, 1]], axis=1)))
         r *= 2
     return None
-
-
-def _segments_hit_triangles(p0, p1, a, b, c, eps=1e-12):
-    """Vectorised Möller-Trumbore: does segment p0-p1 cross triangle abc (strictly inside)?"""
-    d = p1 - p0
-    e1, e2 = b - a, c - a
-    h = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, h)
-    ok = np.abs(det) > eps
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = p0 - a
-    u = inv * np.einsum("ij,ij->i", s, h)
-    q = np.cross(s, e1)
-    v = inv * np.einsum("ij,ij->i", d, q)
-    t = inv * np.einsum("ij,ij->i", e2, q)
-    return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
-
-
-def intersecting_faces(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Faces that cross a face they share no vertex with (KD-tree broad phase, exact narrow phase).
-
-    Prefers ``fabkit.meshops.intersect.intersecting_pairs`` when it exists.
-
-    Returns
-    -------
-    (q,) int64, sorted indices of the faces taking part in a crossing.
-    """
-    faces = np.asarray(faces, dtype=np.int64)
-    try:
-        from fabkit.meshops.intersect import intersecting_pairs  # type: ignore[import-not-found]
-    except ImportError:
-        intersecting_pairs = None
-    if intersecting_pairs is not None:
-        pairs = np.asarray(intersecting_pairs(x, faces), dtype=np.int64).reshape(-1, 2)
-        return np.unique(pairs)
-    from scipy.spatial import cKDTree
-
-    tri = x[faces]
-    centre = tri.mean(axis=1)
-    radius = np.max(np.linalg.norm(tri - centre[:, None, :], axis=2), axis=1)
-    tree = cKDTree(centre)
-    cand = tree.query_pairs(2 * float(radius.max()), output_type="ndarray")
-    if len(cand) == 0:
-        return np.zeros(0, dtype=np.int64)
-    i, j = cand[:, 0], cand[:, 1]
-    dist = np.linalg.norm(centre[i] - centre[j], axis=1)
-    keep = dist <= radius[i] + radius[j]
-    i, j = i[keep], j[keep]
-    share = np.zeros(len(i), dtype=bool)
-    for a in range(3):
-        for b in range(3):
-            share |= faces[i, a] == faces[j, b]
-    i, j = i[~share], j[~share]
-    hit = np.zeros(len(i), dtype=bool)
-    for first, second in ((i, j), (j, i)):
-        ta, tb = tri[first], tri[second]
-        for k in range(3):
-            hit |= _segments_hit_triangles(ta[:, k], ta[:, (k + 1) % 3], tb[:, 0], tb[:, 1], tb[:, 2])
-    return np.unique(np.concatenate([i[hit], j[hit]]))

@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+from fabkit.constants import TOL
+
 #: Targets tried with fast-simplification, as fractions of the way from the input's count to max_faces.
 _MILDER = (1.0, 0.75, 0.5)
 
@@ -202,7 +204,7 @@ def simplify_solid(solid, *, max_faces: int, tolerance_mm: float | None = None, 
 
         deviation = hausdorff(V0, F0, V, F)
         labels = _carry_labels(V0, F0, solid.face_labels, V, F)
-        walls, _ = inward_thickness(V, F, samples=2000, max_mm=5.0 * thickness)
+        walls, _ = inward_thickness(V, F, samples=TOL.wall_samples, max_mm=TOL.wall_ray_reach * thickness)
         info.update(
             {
                 "wall_min_mm": float(walls.min()),

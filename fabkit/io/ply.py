@@ -58,38 +58,3 @@ def surface_ply_bytes(
             edge["r"] = edge_residual
         chunks.append(edge.tobytes())
     return b"".join(chunks)
-
-
-def read_surface_ply(data: bytes) -> dict[str, np.ndarray]:
-    """Read back what :func:`surface_ply_bytes` wrote: ``positions``, ``uv``, ``faces`` (and ``edges``, ``residual``)."""
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    header = data[:end].decode("ascii").splitlines()
-    counts = {}
-    props: dict[str, list[str]] = {}
-    current = None
-    for line in header:
-        parts = line.split()
-        if parts[0] == "element":
-            current = parts[1]
-            counts[current] = int(parts[2])
-            props[current] = []
-        elif parts[0] == "property" and current:
-            props[current].append(parts[-1])
-    n, m = counts["vertex"], counts["face"]
-    pos = end
-    vert = np.frombuffer(data, dtype=[(p, "<f8") for p in props["vertex"]], count=n, offset=pos)
-    pos += vert.nbytes
-    face = np.frombuffer(data, dtype=[("n", "u1"), ("i", "<i4", (3,))], count=m, offset=pos)
-    pos += face.nbytes
-    out = {
-        "positions": np.stack([vert["x"], vert["y"], vert["z"]], axis=1),
-        "uv": np.stack([vert["u"], vert["v"]], axis=1),
-        "faces": face["i"].astype(np.int64),
-    }
-    if "edge" in counts:
-        fields = [("a", "<i4"), ("b", "<i4")] + ([("r", "<f8")] if "residual" in props["edge"] else [])
-        edge = np.frombuffer(data, dtype=fields, count=counts["edge"], offset=pos)
-        out["edges"] = np.stack([edge["a"], edge["b"]], axis=1).astype(np.int64)
-        if "residual" in props["edge"]:
-            out["residual"] = edge["r"].copy()
-    return out

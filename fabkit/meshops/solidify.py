@@ -11,41 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fabkit.constants import TOL
-
-
-def weld(vertices: np.ndarray, faces: np.ndarray, tol_mm: float = TOL.weld_mm):
-    """Merge vertices closer than ``tol_mm`` (on a grid of that pitch) and drop collapsed faces.
-
-    Parameters
-    ----------
-    vertices : (n, 3) float64, mm
-    faces : (m, 3) int64
-    tol_mm : float
-        Merge distance, mm; vertices in the same grid cell of this pitch merge.
-
-    Returns
-    -------
-    vertices : (k, 3) float64
-        The first vertex of each merged group, in order of first use.
-    faces : (m', 3) int64
-        Faces with at least two distinct corners removed if collapsed.
-    face_index : (m',) int64
-        For each kept face, its index in the input.
-    """
-    V = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    if len(V) == 0:
-        return V.copy(), F.copy(), np.arange(len(F), dtype=np.int64)
-    key = np.round(V / float(tol_mm)).astype(np.int64)
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    newF = rank[inverse][F]
-    keep = (newF[:, 0] != newF[:, 1]) & (newF[:, 1] != newF[:, 2]) & (newF[:, 2] != newF[:, 0])
-    return V[first[order]], newF[keep], np.flatnonzero(keep).astype(np.int64)
 
 
 def to_manifold(vertices: np.ndarray, faces: np.ndarray):

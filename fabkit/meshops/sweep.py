@@ -24,18 +24,6 @@ import numpy as np
 
 from fabkit.constants import TOL
 
-#: Edges shorter than this (mm) are merged after a union.
-CLEAN_MM = 1e-4
-
-#: Edges shorter and faces thinner than this (mm) are repaired after a union
-#: (:func:`fabkit.meshops.repair.repair_slivers`): a micrometre, far below print
-#: resolution, and ten times the support stage's own figure, so that the darts
-#: (a thin triangle with one short edge) it would try to flip are collapsed here.
-REPAIR_MM = 100 * TOL.weld_mm
-
-#: What a union must leave no slivers under (mm): the support stage's figure
-#: (:data:`fabkit.fab.support.stand.SLIVER_MM`), so it finds nothing of ours to repair.
-SLIVER_MM = 10 * TOL.weld_mm
 
 #: Rounds of that repair (one fix can expose another).
 SLIVER_ROUNDS = 12
@@ -231,7 +219,7 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
         if status != m3.OK:
             return None, None, None, status
         operands.insert(0, base)
-    united = m3.simplify(m3.union(operands), CLEAN_MM)
+    united = m3.simplify(m3.union(operands), TOL.clean_mm)
     status = m3.status(united)
     if status != m3.OK:
         return None, None, None, status
@@ -241,7 +229,7 @@ def union_labelled(vertices, faces, labels, parts: list, part_label: int):
     if base_id is not None:
         mine = mesh.source_id == base_id
         out[mine] = np.asarray(labels, np.int32)[mesh.face_id[mine]]
-    V, Fo, kept = repair_slivers(V, Fo, REPAIR_MM, rounds=SLIVER_ROUNDS)
+    V, Fo, kept = repair_slivers(V, Fo, TOL.repair_mm, rounds=SLIVER_ROUNDS)
     keep = ~back_to_back(Fo)  # the repair drops fins, but returns its input unchanged when it fails
     V, Fo = compact(V, Fo[keep])
     return V, Fo, out[kept][keep], status

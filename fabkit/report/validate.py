@@ -9,11 +9,14 @@ pictures.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fabkit.artifact import Artifact
+
+if TYPE_CHECKING:
+    from fabkit.report.meshdata import PrintMesh
 
 
 #: What to change in the recipe when a check does not pass (shown with the message).
@@ -80,7 +83,7 @@ def add_hints(checks: list[dict], settings: dict | None = None) -> None:
                 c["hint"] = hint
 
 
-def print_mesh(solid) -> "PrintMesh":
+def print_mesh(solid) -> PrintMesh:
     """The support stage's solid as a PrintMesh, strut vertices as anchors.
 
     Faces labelled ``supports`` (``solid.info["label_names"]``) are the

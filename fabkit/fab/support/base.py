@@ -27,10 +27,9 @@ from typing import Any, Callable
 
 import numpy as np
 
+from fabkit.constants import TOL
 
-#: Outline vertices closer than this (mm) are merged after offsetting (Clipper's
-#: offsets leave near-duplicates that would weld together in a float32 STL).
-CLEAN_MM = 1e-3
+
 
 
 @dataclass(frozen=True)
@@ -141,7 +140,7 @@ def _outline(shadow, opt: BaseOptions):
     out = m3.offset_round(shadow, opt.base_margin_mm + OPEN_MM, seg)
     out = m3.offset_round(out, -2.0 * OPEN_MM, seg)
     out = m3.offset_round(out, OPEN_MM, seg)
-    return out.simplify(CLEAN_MM)
+    return out.simplify(TOL.outline_clean_mm)
 
 
 def _plate(model, opt: BaseOptions) -> BasePlan:

@@ -10,7 +10,7 @@
    down: on the model below, on the base, or on the bed (:mod:`fabkit.fab.support.struts`);
 4. union model, base and struts in one ``Manifold.batch_boolean(..., Add)``;
 5. repair the slivers the union leaves where struts graze the model (edges
-   and face heights under :data:`SLIVER_MM`: collapsed or flipped, the mesh
+   and face heights under :attr:`TOL.sliver_mm <fabkit.constants.Tolerances.sliver_mm>`: collapsed or flipped, the mesh
    kept manifold);
 6. check: status NoError, one body, no two vertices equal in float32 (as the
    STL stores them; else the union is redone with the struts turned a
@@ -45,12 +45,6 @@ from fabkit.fab.support.trees import Tree, TreeOptions, plan_trees, tree_parts
 from fabkit.meshops.repair import float32_collisions, needle_faces, repair_slivers, to_manifold
 from fabkit.mesh import Solid
 
-#: Edges shorter than this (mm) are collapsed after the union.
-CLEAN_MM = 1e-4
-
-#: Edges shorter and faces thinner than this (mm) are repaired after the
-#: union (ten times the weld tolerance the degenerate check uses).
-SLIVER_MM = 10 * TOL.weld_mm
 
 #: Air pockets sealed between struts and the model smaller than this (mm^3) are filled.
 POCKET_MM3 = 1.0
@@ -338,7 +332,7 @@ def _union(model, base_part, struts, options: StandOptions, overlap_mm: float, p
     united = m3.union(parts)
     # Collapse the slivers the union leaves where struts cut faces (edges far
     # below print resolution), so that no two vertices meet in float32.
-    return _fill_pockets(m3.simplify(united, CLEAN_MM))
+    return _fill_pockets(m3.simplify(united, TOL.clean_mm))
 
 
 def _union_problem(vertices: np.ndarray, faces: np.ndarray) -> str | None:
@@ -567,7 +561,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         if status != m3.OK:
             raise StageFailed(f"support: the union of model, base and struts failed (manifold3d status {status})")
         out = m3.labelled_arrays(united)
-        Vout, Fout, kept = repair_slivers(out.vertices, out.faces, SLIVER_MM)
+        Vout, Fout, kept = repair_slivers(out.vertices, out.faces, TOL.sliver_mm)
         problem = _union_problem(Vout, Fout)
         if problem is None:
             break

@@ -21,8 +21,8 @@ width.
 
 Each line between tiles is one tube swept along its vertices on the sheet
 (lines meeting two by two are one tube, mitred at the corner;
-:mod:`fabkit.meshops.sweep`), run on a little past its ends (``EXTEND`` of its
-width, tapering to ``TAPER``): where three meet at a tile corner, each end
+:mod:`fabkit.meshops.sweep`), run on a little past its ends (``TOL.sweep_extend`` of its
+width, tapering to ``TOL.sweep_taper``): where three meet at a tile corner, each end
 lies inside the other two, so the corner needs no joint of its own and is
 no higher than the ridges (a bump there would be a low point of the print's
 underside, printed in mid-air); where one meets the rim it ends square. All
@@ -36,11 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: A ridge runs on past its ends by this fraction of its width ...
-EXTEND = 0.125
+from fabkit.constants import TOL
 
-#: ... shrinking to this size, so that at a tile corner its end stays inside the other two ridges.
-TAPER = 0.9
 
 #: Largest angle between the arc's points, degrees.
 ARC_STEP_DEG = 20.0
@@ -150,7 +147,7 @@ def ridges_on_shell(sheets, paths: list, *, height_mm: float, width_mm: float, d
         for i, (p, closed, joins) in enumerate(chains(paths)):
             u, w = _draw(draws.get((side, i), 0))
             pts, nrm, scale = ring_points(
-                P[p], N[p], corners=joins, extend_mm=EXTEND * width_mm, taper=TAPER, closed=closed, at=0.5 + 0.3 * u
+                P[p], N[p], corners=joins, extend_mm=TOL.sweep_extend * width_mm, taper=TOL.sweep_taper, closed=closed, at=0.5 + 0.3 * u
             )
             parts.append(tube(pts, nrm, section * (1.0 + 0.04 * w), scale, closed=closed))
             keys.append((side, i))
@@ -196,10 +193,10 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
         The last draw.
     figures : dict
         ``emboss_unions`` (unions made) and ``emboss_slivers`` (faces left under
-        :data:`fabkit.meshops.sweep.SLIVER_MM`).
+        :attr:`fabkit.constants.Tolerances.sliver_mm`).
     """
     from fabkit.meshops.intersect import intersecting_pairs
-    from fabkit.meshops.sweep import SLIVER_MM, union_labelled
+    from fabkit.meshops.sweep import union_labelled
     from fabkit.meshops.manifold import NotASolid
 
     draws: dict = {}
@@ -218,7 +215,7 @@ def emboss_wall(vertices, faces, labels, sheets, paths: list, *, height_mm, widt
         if status != "NoError":
             break
         crossing = intersecting_pairs(V, F)
-        bad = np.concatenate([sliver_points(V, F, SLIVER_MM), V[F[crossing.ravel()]].mean(axis=1)])
+        bad = np.concatenate([sliver_points(V, F, TOL.sliver_mm), V[F[crossing.ravel()]].mean(axis=1)])
         if not len(bad) or attempt == ATTEMPTS:
             break
         inside = (bad[:, None, :] >= ridges.boxes[None, :, 0]) & (bad[:, None, :] <= ridges.boxes[None, :, 1])

@@ -5,8 +5,8 @@ strut swept along its vertices on the embedded surface (the mesh edges along
 it, see :mod:`fabkit.fab.thicken.tile_edges`), so it follows the surface's curve;
 edges meeting two by two (round the patch's outline) make one strut, mitred
 at the corner (:mod:`fabkit.meshops.sweep`). Where three meet, at the tiling's
-vertices, each strut runs on a little past the vertex (``EXTEND`` of its
-diameter, tapering to ``TAPER``), inside the other two: the joint is the
+vertices, each strut runs on a little past the vertex (``TOL.sweep_extend`` of its
+diameter, tapering to ``TOL.sweep_taper``), inside the other two: the joint is the
 struts' own round union, no ball. (A ball wider than the struts would be
 the lowest point of the joint on the print's underside, so every joint
 there would need a support of its own, crowding the ones its struts need;
@@ -26,17 +26,11 @@ import time
 
 import numpy as np
 
+from fabkit.constants import TOL
+
 #: Sides of a strut's cross-section (even: the section is a profile mirrored, see :mod:`fabkit.meshops.sweep`).
 AROUND = 12
 
-#: Rays cast inward from random surface points to measure the struts.
-WALL_SAMPLES = 2000
-
-#: A strut runs on past a tiling vertex by this fraction of its diameter ...
-EXTEND = 0.125
-
-#: ... narrowing to this, so that its end stays inside the other two struts there.
-TAPER = 0.9
 
 
 def graph_figures(segments: np.ndarray) -> tuple[int, int, int]:
@@ -134,7 +128,7 @@ def lattice_solid(
     try:
         for chain, closed, joins in chains(edges.paths):
             pts, nrm, scale = ring_points(
-                V[chain], vn[chain], corners=joins, extend_mm=EXTEND * strut_mm, taper=TAPER, closed=closed
+                V[chain], vn[chain], corners=joins, extend_mm=TOL.sweep_extend * strut_mm, taper=TOL.sweep_taper, closed=closed
             )
             parts.append(tube(pts, nrm, section, scale, closed=closed))
         Vs, Fs, labels, status = union_labelled(None, None, None, parts, 0)
@@ -149,7 +143,7 @@ def lattice_solid(
             "the lattice is not printable: " + "; ".join(problems),
             hint="thicken.strut_mm (thinner struts), thicken.size_mm (a larger print) or embed.gap_mm",
         )
-    walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES, max_mm=5.0 * strut_mm)
+    walls, _ = inward_thickness(Vs, Fs, samples=TOL.wall_samples, max_mm=TOL.wall_ray_reach * strut_mm)
     length = float(np.linalg.norm(V[edges.segments[:, 1]] - V[edges.segments[:, 0]], axis=1).sum())
     info = {
         "mode": "lattice",

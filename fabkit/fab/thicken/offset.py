@@ -46,14 +46,8 @@ FOLD_RATIO = 0.3
 #: Factor applied to a folding sheet's share of the wall each round.
 SHIFT = 0.7
 
-#: Lengthen the wall where the sheets lean (see _tilt_factor), at most by TILT_CAP.
-TILT = True
+#: The wall is lengthened where the sheets lean (see _tilt_factor), at most by this factor.
 TILT_CAP = 1.5
-
-#: The offset directions are vertex normals smoothed over this many walls (0: none; smoothing
-#: lets edge-scale bumps through, but near a flat rim a few inward rays still measure thin, so it
-#: is off by default).
-NORMAL_WIDTH = 0.0
 
 #: Changes of the split spread over this many wall thicknesses.
 SMOOTH_WIDTH = 2.0
@@ -253,21 +247,6 @@ def thicken_offset(
     vn = geo.vertex_normals(V, F, fn)
     A = geo.vertex_neighbours(F, n)
     edge = float(np.median(np.linalg.norm(V[F[:, 0]] - V[F[:, 1]], axis=1)))
-    if NORMAL_WIDTH > 0:
-        # Offset along normals smoothed over a fraction of the wall: bumps and
-        # kinks at the scale of an edge then show on both sheets instead of
-        # folding them.
-        ns = _Smoother(A, NORMAL_WIDTH * t / max(edge, 1e-12))
-        sm = np.column_stack([ns(vn[:, k]) for k in range(3)])
-        length = np.linalg.norm(sm, axis=1)
-        smoothed = np.where((length > 1e-6)[:, None], sm / np.maximum(length, 1e-300)[:, None], vn)
-        if len(boundary):
-            # Keep the rim square to the surface: no lean out of or into it at the boundary.
-            out_dir = geo.rim_directions(V, vn, boundary)
-            bv = np.unique(boundary[:, :2])
-            m = smoothed[bv] - np.einsum("ij,ij->i", smoothed[bv], out_dir[bv])[:, None] * out_dir[bv]
-            smoothed[bv] = m / np.maximum(np.linalg.norm(m, axis=1), 1e-300)[:, None]
-        vn = smoothed
     cmin = geo.min_face_cosine(F, fn, vn, n)
     mitre = 1.0 / np.clip(cmin, 1.0 / MITRE_CAP, 1.0)
     total = t * mitre
@@ -338,9 +317,8 @@ def thicken_offset(
         if smoother is None:
             smoother = _Smoother(A, SMOOTH_WIDTH * t / max(edge, 1e-12))
         alpha = _fit_within(smoother, lo, hi)
-        if TILT:
-            tilt = _tilt_factor(V, F, fn, area, alpha * total, n)
-            total = t * mitre * np.clip(smoother(tilt), 1.0, TILT_CAP)
+        tilt = _tilt_factor(V, F, fn, area, alpha * total, n)
+        total = t * mitre * np.clip(smoother(tilt), 1.0, TILT_CAP)
     else:
         raise ThickenError(
             f"the offset sheets still fold or cross after {max_rounds} rounds "

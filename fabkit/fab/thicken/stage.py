@@ -6,13 +6,10 @@ import time
 
 import numpy as np
 
+from fabkit.constants import TOL
 from fabkit.meshops.scale import extents
 from fabkit.meshops.scale import scale_mm as _scale_mm
 from fabkit.meshops.repair import compact
-
-
-#: Rays cast inward from random surface points to measure the walls.
-WALL_SAMPLES = 2000
 
 
 def thicken_surface(
@@ -56,7 +53,7 @@ def thicken_surface(
         ``thickness_mm``, ``size_mm`` (the solid's extents, (3,)), ``volume_mm3``,
         ``area_mm2``, ``surface_area_mm2`` (mid-surface), ``faces``, ``genus``,
         ``method``, ``rim``, ``wall_min_mm`` and ``wall_p01_mm`` (by rays cast
-        inward from ``WALL_SAMPLES`` random points), ``seconds`` and the
+        inward from ``TOL.wall_samples`` random points), ``seconds`` and the
         offset's figures; with emboss, ``emboss_segments`` (mesh edges),
         ``emboss_lines`` (stretches of tile edge), ``emboss_sides``, ``emboss_unions``,
         ``emboss_slivers`` (see :func:`fabkit.fab.thicken.emboss.emboss_wall`),
@@ -126,7 +123,7 @@ def thicken_surface(
         volume = mesh_volume(Vs, Fs)
     from fabkit.meshops.walls import inward_thickness
 
-    walls, _ = inward_thickness(Vs, Fs, samples=WALL_SAMPLES, max_mm=5.0 * thickness_mm)
+    walls, _ = inward_thickness(Vs, Fs, samples=TOL.wall_samples, max_mm=TOL.wall_ray_reach * thickness_mm)
     mid_area = mesh_area(V, F)
     ext = extents(Vs)
     info = {
