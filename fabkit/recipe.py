@@ -13,17 +13,25 @@ from __future__ import annotations
 
 import math
 import re
-from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
-from fabkit.stages import STAGE_NAMES, TARGETS
 from fabkit.io.yamlload import load_yaml
+from fabkit.stages import BY_NAME, STAGE_NAMES, TARGETS
+from fabkit.stages import check as check_stage
+from fabkit.stages import crochet as crochet_stage
+from fabkit.stages import embed as embed_stage
+from fabkit.stages import paper as paper_stage
+from fabkit.stages import simplify as simplify_stage
+from fabkit.stages import support as support_stage
+from fabkit.stages import surface as surface_stage
+from fabkit.stages import thicken as thicken_stage
+from fabkit.stages import validate as validate_stage
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 #: Longest recipe name: it becomes prints/NAME/, NAME.3mf and .NAME.fabkit-new/, within every file system's 255.
@@ -31,74 +39,104 @@ MAX_NAME = 100
 TOP_LEVEL_KEYS = ("name", "make", "face_budget", *STAGE_NAMES)
 
 
-def _field_name(section: str) -> str:
-    return f"{section}_" if section in ("validate",) else section
+def _section(stage: str) -> Any:
+    """The recipe field of a stage's section: its Section, defaults filled in, described by the stage's summary."""
+    spec = BY_NAME[stage]
+    return Field(default_factory=spec.module.Section, description=spec.summary)
 
 
-@lru_cache(maxsize=1)
-def recipe_model() -> type[BaseModel]:
-    """The pydantic model of a whole recipe, assembled from the stages' sections."""
-    from fabkit.stages import STAGES
+class RecipeModel(BaseModel):
+    """The validated recipe: one field per stage's section, in pipeline order (the recipe reference follows it)."""
 
-    fields: dict[str, Any] = {
-        "name": (str, Field(description="output folder prints/<name>/; default: the recipe file's stem")),
-        "make": (
-            list[Literal.__getitem__(tuple(TARGETS))],
-            Field(
-                default_factory=lambda: ["print"],
-                min_length=1,
-                description="what to make: print (STL, 3MF and report; every stage), paper (a paper template: "
-                "the surface and paper stages) and/or crochet (a crochet pattern: the crochet stage alone); "
-                "a single name is a list of one",
-            ),
-        ),
-        "face_budget": (
-            int,
-            Field(
-                TOL.face_budget,
-                gt=0,
-                description="largest intrinsic mesh allowed, in faces, estimated from area and edge length before meshing",
-            ),
-        ),
-    }
-    for spec in STAGES:
-        section = spec.module.Section
-        if spec.name == "surface":
-            fields["surface"] = (section, Field(description="the region to mesh; `kind` is required"))
-        else:
-            # a field may not be called `validate` (a BaseModel method): store it as validate_
-            fields[_field_name(spec.name)] = (
-                section,
-                Field(default_factory=section, alias=spec.name, description=spec.summary),
-            )
-    return create_model(
-        "Recipe",
-        __config__=ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True, allow_inf_nan=False),
-        **fields,
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True, allow_inf_nan=False)
+
+    name: str = Field(description="output folder prints/<name>/; default: the recipe file's stem")
+    make: list[Literal["print", "paper", "crochet"]] = Field(
+        default_factory=lambda: ["print"],
+        min_length=1,
+        description="what to make: print (STL, 3MF and report; every stage), paper (a paper template: "
+        "the surface and paper stages) and/or crochet (a crochet pattern: the crochet stage alone); "
+        "a single name is a list of one",
     )
+    face_budget: int = Field(
+        TOL.face_budget,
+        gt=0,
+        description="largest intrinsic mesh allowed, in faces, estimated from area and edge length before meshing",
+    )
+    surface: surface_stage.Section = Field(description="the region to mesh; `kind` is required")
+    embed: embed_stage.Section = _section("embed")
+    check: check_stage.Section = _section("check")
+    thicken: thicken_stage.Section = _section("thicken")
+    simplify: simplify_stage.Section = _section("simplify")
+    support: support_stage.Section = _section("support")
+    # a field may not be called `validate` (a BaseModel method): it is validate_, read as `validate`
+    validate_: validate_stage.Section = Field(
+        default_factory=validate_stage.Section, alias="validate", description=BY_NAME["validate"].summary
+    )
+    paper: paper_stage.Section = _section("paper")
+    crochet: crochet_stage.Section = _section("crochet")
+
+
+def recipe_model() -> type[RecipeModel]:
+    """The pydantic model of a whole recipe."""
+    return RecipeModel
 
 
 class Recipe:
-    """A validated recipe: the sections as attributes (``recipe.thicken.thickness_mm``).
+    """A validated recipe: the sections as typed attributes (``recipe.thicken.thickness_mm``).
 
     Attributes
     ----------
     name : str
     path : Path or None
         The file it was read from.
-    data : pydantic model
+    model : RecipeModel
         The validated sections, defaults filled in.
     """
 
-    def __init__(self, model: BaseModel, path: Path | None):
+    def __init__(self, model: RecipeModel, path: Path | None):
         self.model = model
         self.path = path
         self.name = model.name
 
-    def __getattr__(self, item: str) -> Any:
-        if item in ("model", "path", "name"):
-            raise AttributeError(item)
-        return getattr(self.model, _field_name(item))
+    make = property(lambda self: self.model.make)
+    face_budget = property(lambda self: self.model.face_budget)
+
+    @property
+    def surface(self) -> Any:  # one kind's Section (a union told apart by `kind`)
+        return self.model.surface
+
+    @property
+    def embed(self) -> embed_stage.Section:
+        return self.model.embed
+
+    @property
+    def check(self) -> check_stage.Section:
+        return self.model.check
+
+    @property
+    def thicken(self) -> thicken_stage.Section:
+        return self.model.thicken
+
+    @property
+    def simplify(self) -> simplify_stage.Section:
+        return self.model.simplify
+
+    @property
+    def support(self) -> support_stage.Section:
+        return self.model.support
+
+    @property
+    def validate(self) -> validate_stage.Section:
+        return self.model.validate_
+
+    @property
+    def paper(self) -> paper_stage.Section:
+        return self.model.paper
+
+    @property
+    def crochet(self) -> crochet_stage.Section:
+        return self.model.crochet
 
     @property
     def base_dir(self) -> Path:
@@ -296,7 +334,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         raise RecipeError(source, "surface.kind", f"is required; expected one of: {', '.join(surface_kinds())}")
     if surface["kind"] not in surface_kinds():
         raise RecipeError(source, "surface.kind", f"{_short(surface['kind'])}: expected one of: {', '.join(surface_kinds())}")
-    model = recipe_model()
+    model = RecipeModel
     try:
         validated = model.model_validate(data)
     except ValidationError as exc:

@@ -24,7 +24,7 @@ from typing import Literal, Union
 import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field
 
-from fabkit.schema import SectionModel
+from fabkit.schema import SectionModel, derive
 
 VERSION = 6
 
@@ -135,36 +135,20 @@ def _wall_mm(recipe) -> float | None:
 
 
 def options_from_params(p: dict):
-    """The :class:`fabkit.embedding.driver.EmbedOptions` of a params dict."""
+    """The :class:`fabkit.embedding.driver.EmbedOptions` of a params dict: the keys of the same name, and these."""
     from fabkit.embedding.driver import EmbedOptions
 
     gap_units = None
     if p.get("scale_mm"):
         gap_units = float(p["gap_mm_effective"]) / float(p["scale_mm"])
-    return EmbedOptions(
-        solver=p["solver"],
-        bending=float(p["bending"]),
-        hinge=float(p["hinge"]),
-        shear=float(p["shear"]),
-        seed=int(p["seed"]),
+    return derive(
+        EmbedOptions,
+        p,
         rms=float(p["tolerance"]["rms"]),
         max=float(p["tolerance"]["max"]),
-        max_iterations=int(p["max_iterations"]),
-        time_limit_s=float(p["time_limit_s"]),
-        repulsion=float(p["repulsion"]),
-        repulsion_kind=p["repulsion_kind"],
         gap=gap_units,
-        scale_mm=p.get("scale_mm"),
-        size_mm=p.get("size_mm"),
         gap_mm=float(p["gap_mm_effective"]),
-        gravity=float(p["gravity"]),
         pins=list(p["pins"]),
-        floor=p["floor"],
-        start=p["start"],
-        schedule=p["schedule"],
-        ring_width=float(p["ring_width"]),
-        window=float(p["window"]),
-        settle=p["settle"],
         steep=float(p.get("printable", 0.0)),
         steep_deg=float(p.get("printable_deg", 40.0)),
     )

@@ -19,7 +19,7 @@ from typing import Annotated, Literal, Union
 from pydantic import Field
 
 from fabkit.artifact import Artifact
-from fabkit.schema import SectionModel
+from fabkit.schema import SectionModel, derive
 
 VERSION = 16
 
@@ -109,30 +109,13 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
 
     p = Section(**params) if not isinstance(params, Section) else params
     orient = p.orient if isinstance(p.orient, str) else tuple(float(a) for a in p.orient)
-    options = StandOptions(
-        base=p.base,
-        supports=p.supports,
+    options = derive(
+        StandOptions,
+        p,
         orient=orient,
-        base_options=BaseOptions(
-            base_height_mm=p.base_height_mm,
-            base_margin_mm=p.base_margin_mm,
-            column_diameter_mm=p.column_diameter_mm,
-            foot_diameter_mm=p.foot_diameter_mm,
-            column_height_mm=p.column_height_mm,
-        ),
-        strut_options=StrutOptions(
-            overhang_deg=p.overhang_deg,
-            tip_mm=p.tip_mm,
-            pillar_mm=p.pillar_mm,
-            spacing_mm=p.spacing_mm,
-            max_struts=p.max_struts,
-        ),
-        tree_options=TreeOptions(
-            tip_mm=p.tip_mm,
-            branch_mm=p.branch_mm,
-            trunk_mm=max(p.trunk_mm, p.branch_mm),
-            angle_deg=p.branch_angle_deg,
-        ),
+        base_options=derive(BaseOptions, p),
+        strut_options=derive(StrutOptions, p),
+        tree_options=derive(TreeOptions, p, trunk_mm=max(p.trunk_mm, p.branch_mm), angle_deg=p.branch_angle_deg),
     )
     solid = Solid.from_artifact(inputs["simplify"])
     return stand(solid, options, progress).to_artifact()
