@@ -160,6 +160,16 @@ def test_plate_is_under_the_shadow_and_the_model_sinks_into_it(mushroom):
     assert s.info["extents_mm"][2] == pytest.approx(16.0 + 2.0 - info["overlap_mm"], abs=1e-4)
 
 
+def test_base_sink_mm_sinks_the_model_deeper_into_a_thicker_plate(mushroom):
+    """support.base_sink_mm: the plate holds the model's lowest part; the sink is at most half the plate."""
+    for height, sink, expected in ((5.0, 2.5, 2.5), (4.0, 3.0, 2.0)):
+        params = stage.Section(base="plate", supports="none", orient="none", base_height_mm=height, base_sink_mm=sink).model_dump(mode="json")
+        s = Solid.from_artifact(stage.run(params, {"simplify": mushroom.to_artifact()}, NullProgress()))
+        check_body(s)
+        assert s.info["base"]["overlap_mm"] == pytest.approx(expected)
+        assert s.info["extents_mm"][2] == pytest.approx(16.0 + height - expected, abs=1e-4)
+
+
 def test_pedestal_column_reaches_the_model(mushroom):
     bo = BaseOptions(base_height_mm=2.0, column_height_mm=10.0, column_diameter_mm=5.0, foot_diameter_mm=25.0)
     s = stand(mushroom, StandOptions(base="pedestal", supports="none", orient="none", base_options=bo))

@@ -54,6 +54,13 @@ class Section(SectionModel):
     column_height_mm: float = Field(
         10.0, ge=0, le=500, description="pedestal: gap between the foot's top and the model's lowest point, mm"
     )
+    base_sink_mm: float = Field(
+        0.4,
+        ge=0,
+        le=25,
+        description="how deep the model sinks into its base, mm (at most half the base's height): a thicker plate and a "
+        "deeper sink hold the lowest folds of a surface that rests on the plate, which would otherwise hang just above it",
+    )
     supports: Literal["auto", "tree", "struts", "slicer", "none"] = Field(
         "auto",
         description="'auto' or 'tree': tree supports as part of the print, thin tips under overhangs and low points "
@@ -113,7 +120,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         StandOptions,
         p,
         orient=orient,
-        base_options=derive(BaseOptions, p),
+        base_options=derive(BaseOptions, p, overlap_mm=p.base_sink_mm),
         strut_options=derive(StrutOptions, p),
         tree_options=derive(TreeOptions, p, trunk_mm=max(p.trunk_mm, p.branch_mm), angle_deg=p.branch_angle_deg),
     )
