@@ -85,7 +85,10 @@ def test_faces_kept_round_a_crossing_come_back_unchanged(cap_solid):
     assert 10 < keep.sum() < len(F) // 4
     Vs, Fs = _fast_simplify(V, F, 3000, keep)
     assert len(Fs) < len(F) // 2
-    tri = lambda V, F: {tuple(np.round(V[f], 12).ravel()) for f in F}
+
+    def tri(V, F):
+        return {tuple(np.round(V[f], 12).ravel()) for f in F}
+
     assert tri(V, F[keep]) <= tri(Vs, Fs)  # every kept face, corner for corner
     rep = inspect_solid(Vs, Fs)
     assert rep.ok and rep.bodies == 1 and rep.genus == 0

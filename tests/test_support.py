@@ -394,7 +394,6 @@ def test_collapse_tiny_edges_restores_a_float32_safe_tetrahedron():
     from fabkit.meshops.repair import collapse_tiny_edges, float32_collisions, is_manifold
 
     V = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10]], float) + 20.0
-    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
     # split edge 0-1 half a micrometre from vertex 0: faces (0, 2, 1) and (0, 1, 3) each become two
     V5 = np.vstack([V, V[0] + [5e-7, 0, 0]])
     F5 = np.array([[0, 2, 4], [4, 2, 1], [0, 4, 3], [4, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -420,7 +419,10 @@ def test_repair_slivers_flips_a_needle():
     assert len(Fr) == 6 and is_manifold(Vr, Fr)
     assert len(needle_faces(Vr, Fr, 1e-3)) == 0
     np.testing.assert_array_equal(np.sort(kept), np.arange(6))
-    vol = lambda V, F: np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum() / 6
+
+    def vol(V, F):
+        return np.einsum("ij,ij->i", V[F[:, 0]], np.cross(V[F[:, 1]], V[F[:, 2]])).sum() / 6
+
     assert vol(Vr, Fr) == pytest.approx(1000 / 6, rel=1e-5)  # the tetrahedron, moved by a micrometre at most
     # the vertices round a place the repair must leave alone are not touched
     Vf, Ff, _ = _repair_rounds(V5, F5, 1e-3, 4, frozen=np.array([False, False, False, False, True]))

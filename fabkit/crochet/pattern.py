@@ -109,7 +109,7 @@ def document(pattern: Pattern, options: Options) -> list[tuple[str, str]]:
     terms = (f"{options.terms} terms: {s} = {st['name']} ({st['other']}); inc = 2 {s} in the same stitch; "
              f"dec = {s}2tog, 2 stitches worked together; [ ... ] xN = repeat N times; the number after each {word} is its stitch count.")
     terms += " Work in a continuous spiral: mark the first stitch of each round and move the marker up." if g.closed else \
-        f" Each row begins with ch 1 and turn; the turning chain is not a stitch."
+        " Each row begins with ch 1 and turn; the turning chain is not a stitch."
     out += [("heading", "Terms"), ("text", terms)]
     out += [("heading", "Start")]
     if g.start == "magic_ring":
