@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -143,7 +143,7 @@ def lbfgs_scipy(
 
     x = np.array(x0, dtype=np.float64, copy=True)
     free = np.asarray(free, dtype=np.int64)
-    state = {"it": 0, "E": float("nan"), "reason": "max_iterations", "rms": float("nan"), "max": float("nan")}
+    state: dict[str, Any] = {"it": 0, "E": float("nan"), "reason": "max_iterations", "rms": float("nan"), "max": float("nan")}
 
     def fun(v: np.ndarray):
         x[free] = v.reshape(-1, 3)
@@ -278,7 +278,8 @@ def lbfgs(
         d = -_two_loop(g, S, Y, gamma, h0)
         slope = dot(g, d)
         if not slope < 0:
-            S.clear(), Y.clear()
+            S.clear()
+            Y.clear()
             if h0 is None:
                 d, slope = -gamma * g, -gamma * dot(g, g)
             else:
@@ -297,7 +298,8 @@ def lbfgs(
         if not accepted:
             x[free] = v.reshape(-1, 3)
             if S:
-                S.clear(), Y.clear()
+                S.clear()
+                Y.clear()
                 fails += 1
                 if fails <= 3:
                     continue
@@ -306,7 +308,8 @@ def lbfgs(
         s_, y_ = v_new - v, g_new - g
         sy = dot(s_, y_)
         if sy > 1e-12 * np.sqrt(dot(s_, s_) * dot(y_, y_)):
-            S.append(s_), Y.append(y_)
+            S.append(s_)
+            Y.append(y_)
             if len(S) > memory:
                 S.pop(0), Y.pop(0)
             gamma = sy / dot(y_, y_)
@@ -375,9 +378,13 @@ def spring_laplacian_solver(energy: Energy, n: int, free: np.ndarray) -> Callabl
         a, b, k = where[term.i], where[term.j], term.stiffness
         for u, w in ((a, b), (b, a)):
             on = u >= 0
-            rows.append(u[on]), cols.append(u[on]), vals.append(k[on])
+            rows.append(u[on])
+            cols.append(u[on])
+            vals.append(k[on])
             both = on & (w >= 0)
-            rows.append(u[both]), cols.append(w[both]), vals.append(-k[both])
+            rows.append(u[both])
+            cols.append(w[both])
+            vals.append(-k[both])
     if rows:
         L = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(f, f)).tocsc()
     else:

@@ -117,9 +117,13 @@ def ring_points(
     pts, nrm, scale = [], [], []
     for i in range(len(base)):
         if sharp[i]:
-            pts.append(P[i]), nrm.append(Nv[i]), scale.append(1.0)
+            pts.append(P[i])
+            nrm.append(Nv[i])
+            scale.append(1.0)
         if not crowded[i]:
-            pts.append(mids[i]), nrm.append(mnorm[i]), scale.append(1.0)
+            pts.append(mids[i])
+            nrm.append(mnorm[i])
+            scale.append(1.0)
     pts, nrm, scale = np.array(pts).reshape(-1, 3), np.array(nrm).reshape(-1, 3), np.array(scale)
     if closed:
         return pts, nrm, scale
