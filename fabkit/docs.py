@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import typing
-from typing import Any, get_args, get_origin
+from typing import Any, TypeGuard, get_args, get_origin
 
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
@@ -45,7 +45,7 @@ def _default(field) -> str:
     return f"`{json.dumps(value)}`"
 
 
-def _is_model(annotation) -> bool:
+def _is_model(annotation) -> TypeGuard[type[BaseModel]]:
     """Whether ``annotation`` is a pydantic model class (``list[float]`` passes ``isinstance(_, type)`` on Python 3.10)."""
     return isinstance(annotation, type) and get_origin(annotation) is None and issubclass(annotation, BaseModel)
 

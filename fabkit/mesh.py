@@ -16,7 +16,7 @@ arrays plus a JSON-able ``info`` dict), which is what the runner caches.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -105,7 +105,7 @@ class IntrinsicMesh:
                 "springs": self.springs,
                 "rest": self.rest,
                 "spring_kind": self.spring_kind,
-                "face_labels": self.face_labels,
+                "face_labels": cast(np.ndarray, self.face_labels),  # never None after __post_init__
             },
             info={
                 "model": self.model,
@@ -193,7 +193,8 @@ class Solid:
 
     def to_artifact(self) -> Artifact:
         return Artifact(
-            arrays={"vertices": self.vertices, "faces": self.faces, "face_labels": self.face_labels},
+            # face_labels is never None after __post_init__
+            arrays={"vertices": self.vertices, "faces": self.faces, "face_labels": cast(np.ndarray, self.face_labels)},
             info=dict(self.info),
         )
 

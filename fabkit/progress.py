@@ -8,6 +8,7 @@ terminal, or ``--quiet``) nothing is shown.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 
 class Progress:
@@ -30,7 +31,7 @@ class LiveProgress(Progress):
         self.min_interval_s = min_interval_s
         self._last = 0.0
         self._start = time.monotonic()
-        self._status = None
+        self._status: Any = None  # the console's status while inside the with block
 
     def __enter__(self) -> "LiveProgress":
         self._status = self.console.status(f"[bold]{self.label}[/]")

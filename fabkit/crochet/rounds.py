@@ -29,6 +29,7 @@ then goes 3, 9, 16, 22, ...: 6 more each round, as the usual 6, 12, 18).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -74,7 +75,7 @@ class Geometry:
     sides: int
     closed: bool
     description: str
-    length_at: object  # callable: (d: ndarray, hyperbolic units) -> length, hyperbolic units
+    length_at: Callable[[np.ndarray], np.ndarray]  # (d: ndarray, hyperbolic units) -> length, hyperbolic units
     marks: tuple = ()
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -194,7 +194,8 @@ def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
             c = amb[:2]
     r, theta = intrinsic.log_map(mesh.uv, c, mesh.model)
     r_src = float(np.mean(r[source]))
-    sk = {-1.0: np.sinh, 0.0: lambda t: t, 1.0: np.sin}[curv]
+    sine_k: dict[float, Callable[[Any], Any]] = {-1.0: np.sinh, 0.0: lambda t: t, 1.0: np.sin}
+    sk = sine_k[curv]
     rho = sk(r_src) + (r - r_src)
     # About a centre vertex of a hyperbolic surface: on the saddle z = (x^2 - y^2) / 2 (Gaussian curvature
     # -1 there), so the core need not buckle to fit its longer circles; flat, it crumples at the mesh scale.
@@ -360,7 +361,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     deadline = t0 + float(options.time_limit_s)
     minimise = SOLVERS[SOLVER_OF[options.solver]]
     budget = {"left": int(options.max_iterations), "used": 0}
-    state = {"fraction": 0.0}
+    state: dict[str, float | None] = {"fraction": 0.0}
     report = _report_fn(progress, t0, lambda: state["fraction"])
 
     def relax(

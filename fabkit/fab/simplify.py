@@ -84,7 +84,7 @@ def _fast_simplify(V, F, target: int, keep: np.ndarray):
     index = {p.tobytes(): i for i, p in enumerate(Vs)}
     used = np.unique(F[keep])
     lut = np.full(len(V), -1, np.int64)
-    extra = []
+    extra: list[np.ndarray] = []
     for v in used.tolist():
         i = index.get(V[v].tobytes())
         if i is None:

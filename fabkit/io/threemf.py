@@ -323,10 +323,11 @@ def read_threemf(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
         if mesh is None:
             continue
         default = int(obj.get("pindex", 0))
-        v = [[float(e.get(k)) for k in ("x", "y", "z")] for e in mesh.findall("m:vertices/m:vertex", ns)]
+        # the 3MF core schema requires x, y, z and v1, v2, v3; get() is typed as maybe None
+        v = [[float(e.get(k)) for k in ("x", "y", "z")] for e in mesh.findall("m:vertices/m:vertex", ns)]  # type: ignore[arg-type]
         t = mesh.findall("m:triangles/m:triangle", ns)
         verts += v
-        tris += [[int(e.get(k)) + offset for k in ("v1", "v2", "v3")] for e in t]
+        tris += [[int(e.get(k)) + offset for k in ("v1", "v2", "v3")] for e in t]  # type: ignore[arg-type]
         labs += [int(e.get("p1", default)) for e in t]
         offset += len(v)
     return (

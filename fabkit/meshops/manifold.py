@@ -50,7 +50,7 @@ def _lib():
 
 
 @lru_cache(maxsize=1)
-def version() -> tuple[int, int, int]:
+def version() -> tuple[int, ...]:
     """The installed manifold3d release as (major, minor, patch)."""
     m3 = _lib()
     if hasattr(m3, "version"):

@@ -109,7 +109,8 @@ def draw_sketch(fig, box, sketch: np.ndarray, faces: np.ndarray, piece_of_face: 
     ax.set_axis_off()
     shade = np.where(piece_of_face % 2 == 0, 0.0, 0.08)
     colours = [tuple(np.clip(np.array(_rgb(FILLS[int(lab) % len(FILLS)])) - s, 0, 1)) for lab, s in zip(labels, shade)]
-    ax.add_collection(PolyCollection(sketch, facecolors=colours, edgecolors="none"))
+    # matplotlib takes an (m, 3, 2) array of polygons; its stubs ask for a Sequence
+    ax.add_collection(PolyCollection(sketch, facecolors=colours, edgecolors="none"))  # type: ignore[arg-type]
     # piece outlines: each face's sides whose other face lies in another piece (or none)
     other: dict[tuple[int, int], int] = {}
     for f, tri in enumerate(faces.tolist()):
@@ -137,7 +138,7 @@ def draw_sketch(fig, box, sketch: np.ndarray, faces: np.ndarray, piece_of_face: 
                 ax.text(c[0], c[1], str(numbers[i]), fontsize=size, ha="center", va="center")
 
 
-def _rgb(hex_colour: str) -> tuple[float, float, float]:
+def _rgb(hex_colour: str) -> tuple[float, ...]:
     h = hex_colour.lstrip("#")
     return tuple(int(h[i : i + 2], 16) / 255.0 for i in (0, 2, 4))
 

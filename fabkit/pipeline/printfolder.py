@@ -39,7 +39,7 @@ from fabkit.errors import OutputError, RecipeError
 try:
     import fcntl
 except ImportError:  # not POSIX: no lock; two builds of one print at once are then the user's to avoid
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]  # mypy types an optional module's fallback as the module
 
 #: The build record of a published folder.
 RECORD = ".fabkit-build.json"

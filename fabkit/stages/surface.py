@@ -13,7 +13,7 @@ digest, so that editing the file reruns the stage.
 from __future__ import annotations
 
 import json
-from typing import Annotated, Union
+from typing import Annotated, Any, Union
 
 from pydantic import Field, TypeAdapter
 
@@ -26,7 +26,7 @@ _TYPES = section_types()
 #: The surface section: one kind's Section, told apart by ``kind``.
 Section = Annotated[Union[_TYPES], Field(discriminator="kind")] if len(_TYPES) > 1 else _TYPES[0]
 
-_ADAPTER = TypeAdapter(Section)
+_ADAPTER: TypeAdapter[Any] = TypeAdapter(Section)  # type: ignore[arg-type]  # Section is a union built at run time
 
 
 def params(recipe) -> dict:

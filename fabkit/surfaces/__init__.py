@@ -18,6 +18,10 @@ import math
 
 import importlib
 from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
 
 #: surface.kind -> implementing module
 KIND_MODULES: dict[str, str] = {
@@ -53,7 +57,7 @@ def available_kinds() -> dict[str, ModuleType]:
     return out
 
 
-def section_types() -> tuple[type, ...]:
+def section_types() -> tuple[type[BaseModel], ...]:
     """The ``Section`` classes of all available kinds."""
     return tuple(m.Section for m in available_kinds().values())
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -37,6 +37,9 @@ from pydantic import Field, model_validator
 from fabkit.errors import RecipeError, StageFailed
 from fabkit.surfaces._common import MODEL_OF_CURVATURE, CommonSection
 from fabkit.surfaces._usermesh_checks import check_domain, check_faces, check_oriented, check_topology, fail
+
+if TYPE_CHECKING:
+    from fabkit.surfaces.tiling.space import Space
 
 KIND = "mesh"
 SUFFIXES = (".obj", ".ply", ".off")
@@ -188,7 +191,7 @@ def _file_lengths(path: Path, loaded, prop: str) -> dict:
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise fail(path, f"{int(bad.sum())} edge lengths are not positive finite numbers (first: edge {a[i]}-{b[i]}: {ell[i]})")
-    out = {}
+    out: dict[tuple[int, int], float] = {}
     for i, j, v in zip(a.tolist(), b.tolist(), ell.tolist()):
         key = (min(i, j), max(i, j))
         if key in out and out[key] != v:
@@ -197,7 +200,7 @@ def _file_lengths(path: Path, loaded, prop: str) -> dict:
     return out
 
 
-def _to_ambient(model: str, z: np.ndarray) -> tuple[object, np.ndarray]:
+def _to_ambient(model: str, z: np.ndarray) -> tuple[Space, np.ndarray]:
     from fabkit.hyperbolic import halfplane_to_poincare
     from fabkit.surfaces.tiling.space import Space
 
@@ -293,10 +296,11 @@ def _face_sides(inp: _Input) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Side lengths (opposite vertex 0, 1, 2) of every face from the file's edge lengths."""
     f = inp.faces
     out = []
-    missing = []
+    missing: list[tuple[int, int]] = []
     for i, j in ((1, 2), (2, 0), (0, 1)):
         a, b = np.minimum(f[:, i], f[:, j]), np.maximum(f[:, i], f[:, j])
-        vals = np.array([inp.edge_lengths.get((int(x), int(y)), np.nan) for x, y in zip(a, b)])
+        # called with lengths: file only, where _load read the file's edge lengths
+        vals = np.array([inp.edge_lengths.get((int(x), int(y)), np.nan) for x, y in zip(a, b)])  # type: ignore[union-attr]
         missing.extend((int(x), int(y)) for x, y, v in zip(a, b, vals) if not np.isfinite(v))
         out.append(vals)
     if missing:
@@ -426,7 +430,7 @@ def _with_file_lengths(section: Section, inp: _Input, extra: dict):
         raise fail(inp.path, f"{int(bad.sum())} faces have side lengths that make no triangle (first: face {i}, sides {s[i].round(6).tolist()})")
     edges, _, edge_of_he = unique_edges(faces)
     counts = np.bincount(edge_of_he, minlength=len(edges))
-    le = np.array([inp.edge_lengths[(int(i), int(j))] for i, j in edges])
+    le = np.array([inp.edge_lengths[(int(i), int(j))] for i, j in edges])  # type: ignore[index]  # lengths: file
     # bending targets: the two triangles at each interior edge laid out side by side
     opposite = np.roll(faces, -2, axis=1).ravel()
     he = np.stack([faces, np.roll(faces, -1, axis=1)], -1).reshape(-1, 2)

@@ -24,6 +24,7 @@ triangle's source face id); base faces get the label ``base`` and strut faces
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -280,7 +281,7 @@ def _lean_onto_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, st
             continue
         z_top = max(h.position[2] for h in hits)
         ring_pts = np.column_stack([xy[0] + r * np.cos(ang), xy[1] + r * np.sin(ang), np.full(12, z_top - 0.05)])
-        if not plan.contains(ring_pts).all():
+        if not plan.contains(ring_pts).all():  # type: ignore[misc]  # called only when plan.contains is set
             continue
         height = p[2] - z_top
         if height <= so.head_mm or np.linalg.norm(xy - p[:2]) > MAX_LEAN * height:
@@ -300,7 +301,7 @@ def _clear_of_base(model, plan: BasePlan, p, so: StrutOptions, ring, inside, ste
     for k in range(1, steps + 1):
         xy = p[:2] + k * step * away
         q = np.array([xy[0], xy[1], p[2]])
-        if plan.contains(_foot_ring(q, so, plan)).any():
+        if plan.contains(_foot_ring(q, so, plan)).any():  # type: ignore[misc]  # called only when plan.contains is set
             continue
         # the model's underside above the new spot, near the old tip
         reach = so.spacing_mm
@@ -537,6 +538,7 @@ def stand(solid: Solid, options: StandOptions, progress=None) -> Solid:
         base_part = plan.part.as_original()
         base_id = int(base_part.original_id())
 
+    struts: Any  # a list of Strut, or with tree supports the Tree
     struts, dropped = [], 0
     tree = None
     if options.supports == "struts":

@@ -23,6 +23,7 @@ of the diameter (0.966 for 12).
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -125,6 +126,10 @@ def lattice_solid(
         progress.update(f"lattice: {len(edges.paths)} struts")
     section = strut_section(strut_mm)
     parts = []
+    # the arrays, or None when the union failed: solid_problems then reports the status and the stage stops
+    Vs: Any
+    Fs: Any
+    labels: Any
     try:
         for chain, closed, joins in chains(edges.paths):
             pts, nrm, scale = ring_points(

@@ -137,7 +137,7 @@ def build_shell(
     )
 
 
-def _folded(V: np.ndarray, F: np.ndarray, fn: np.ndarray, area: np.ndarray, P: np.ndarray, ratio: float = None) -> np.ndarray:
+def _folded(V: np.ndarray, F: np.ndarray, fn: np.ndarray, area: np.ndarray, P: np.ndarray, ratio: float | None = None) -> np.ndarray:
     """(m,) bool: offset triangles P[F] that turned over (or nearly: below ``ratio``, default FOLD_RATIO) against their face."""
     T = P[F]
     c = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])

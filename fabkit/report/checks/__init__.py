@@ -19,8 +19,8 @@ from fabkit.report.checks.walls import check_overhang, check_thickness
 from fabkit.report.meshdata import PrintMesh
 from fabkit.report.result import Finding
 
-#: name -> check(pm, printer) -> Finding, in report order.
-MESH_CHECKS: dict[str, Callable[[PrintMesh, dict], Finding]] = {
+#: name -> check(pm, printer) -> Finding, in report order (the SLICER_STANDS also take slicer_supports=).
+MESH_CHECKS: dict[str, Callable[..., Finding]] = {
     "solid": check_solid,
     "intersections": check_intersections,
     "degenerate": check_degenerate,

@@ -100,7 +100,7 @@ def check_intersections(pm: PrintMesh, printer: dict) -> Finding:
     try:
         from fabkit.meshops.intersect import intersecting_pairs
     except ImportError:  # pragma: no cover - the module ships with fabkit
-        intersecting_pairs = None
+        intersecting_pairs = None  # type: ignore[assignment]  # mypy types the fallback as the function
     points = np.zeros((0, 3))
     pairs = np.zeros((0, 2), dtype=np.int64)
     if intersecting_pairs is not None:

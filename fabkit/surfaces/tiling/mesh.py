@@ -299,6 +299,7 @@ def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
     """Mesh every tile of ``patch`` and merge the points of shared edges."""
     space = patch.pattern.space
     protos = [mesh_tile(space, t.corners, t.centre, edge_length) for t in patch.pattern.types]
+    paths: list[np.ndarray]
     pts, faces, ftype, ftile, segs, is_b, paths, corners = [], [], [], [], [], [], [], []
     offset = 0
     for i, (M, t) in enumerate(zip(patch.matrices, patch.tile_type)):
@@ -332,7 +333,7 @@ def mesh_patch(patch: Patch, edge_length: float) -> PatchMesh:
     points = np.concatenate([pts[bidx[first]], pts[interior]])
     faces = new_id[faces]
     segs = np.unique(np.sort(new_id[np.concatenate(segs)], axis=1), axis=0)
-    by_ends = {}
+    by_ends: dict[tuple[int, int], np.ndarray] = {}
     for q in paths:
         g = new_id[q]
         if g[0] > g[-1]:
