@@ -43,8 +43,8 @@ class Printer(SectionModel):
 class Section(SectionModel):
     """The ``validate`` section of a recipe."""
 
-    printer: Printer = Field(default_factory=Printer, description="printer profile and overrides of its limits")
-    material: Optional[MaterialName] = Field(
+    printer: Printer = Field(default_factory=Printer, description="printer profile and overrides of its limits")  # type: ignore[arg-type]  # mypy sees no default in Field("fdm")
+    material: Optional[MaterialName] = Field(  # type: ignore[valid-type]  # a Literal of the materials, built at run time
         None, description="material for mass and filament figures (density in g/cm^3); default 'pla' for fdm, 'resin' for resin"
     )
     slicer: Literal["none", "prusaslicer"] = Field(
@@ -69,7 +69,7 @@ def params(recipe) -> dict:
     out["support_reach_mm"] = float(reach) if reach is not None else None
     supports = getattr(support, "supports", None)
     out["supports_in_slicer"] = supports in ("slicer", "none")
-    out["handoff_overhang_deg"] = float(support.overhang_deg) if supports == "slicer" else None
+    out["handoff_overhang_deg"] = float(support.overhang_deg) if supports == "slicer" else None  # type: ignore[union-attr]  # "slicer" only from a support section
     if support is not None:  # so that a hint never proposes what the recipe already says
         out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
     return out
