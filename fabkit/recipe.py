@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -22,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from fabkit.constants import TOL
 from fabkit.errors import RecipeError
 from fabkit.io.yamlload import load_yaml
-from fabkit.stages import BY_NAME, STAGE_NAMES, TARGETS
+from fabkit.stages import BY_NAME, STAGE_NAMES
 from fabkit.stages import check as check_stage
 from fabkit.stages import crochet as crochet_stage
 from fabkit.stages import embed as embed_stage
@@ -52,7 +53,7 @@ class RecipeModel(BaseModel):
 
     name: str = Field(description="output folder prints/<name>/; default: the recipe file's stem")
     make: list[Literal["print", "paper", "crochet"]] = Field(
-        default_factory=lambda: ["print"],
+        default_factory=lambda: ["print"],  # type: ignore[arg-type]  # mypy reads the lambda's list as list[str]
         min_length=1,
         description="what to make: print (STL, 3MF and report; every stage), paper (a paper template: "
         "the surface and paper stages) and/or crochet (a crochet pattern: the crochet stage alone); "
@@ -63,7 +64,7 @@ class RecipeModel(BaseModel):
         gt=0,
         description="largest intrinsic mesh allowed, in faces, estimated from area and edge length before meshing",
     )
-    surface: surface_stage.Section = Field(description="the region to mesh; `kind` is required")
+    surface: surface_stage.Section = Field(description="the region to mesh; `kind` is required")  # type: ignore[valid-type]  # a union built at run time
     embed: embed_stage.Section = _section("embed")
     check: check_stage.Section = _section("check")
     thicken: thicken_stage.Section = _section("thicken")
@@ -71,7 +72,8 @@ class RecipeModel(BaseModel):
     support: support_stage.Section = _section("support")
     # a field may not be called `validate` (a BaseModel method): it is validate_, read as `validate`
     validate_: validate_stage.Section = Field(
-        default_factory=validate_stage.Section, alias="validate", description=BY_NAME["validate"].summary
+        # mypy reads Field(None, ...) as no default, so it takes the Section for one that needs arguments
+        default_factory=validate_stage.Section, alias="validate", description=BY_NAME["validate"].summary  # type: ignore[arg-type]
     )
     paper: paper_stage.Section = _section("paper")
     crochet: crochet_stage.Section = _section("crochet")
@@ -186,14 +188,14 @@ def _loc_to_key(loc: tuple, data: dict) -> str:
     return ".".join(parts)
 
 
-def _most_telling(errors: list[dict]) -> dict:
+def _most_telling(errors: Sequence[Mapping[str, Any]]) -> Mapping[str, Any]:
     """The error to show: for a value a union refused, the member the value's type was meant for.
 
     ``orient: [.nan, 0, 0]`` fails both as one of 'auto', 'flat', 'none' and
     as a list of finite floats; the second says what is wrong.
     """
 
-    def rank(err: dict) -> int:
+    def rank(err: Mapping[str, Any]) -> int:
         if err["type"] == "literal_error" and not isinstance(err.get("input"), str):
             return 2
         return 1 if err["type"].endswith("_type") else 0
@@ -206,7 +208,7 @@ def _short(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def _error_line(source: str, err: dict, data: dict, model: type[BaseModel]) -> RecipeError:
+def _error_line(source: str, err: Mapping[str, Any], data: dict, model: type[BaseModel]) -> RecipeError:
     key = _loc_to_key(err["loc"], data)
     kind = err["type"]
     if kind == "extra_forbidden":
@@ -284,7 +286,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     """
     source = str(path) if path is not None else "<recipe>"
     if data is None:
-        p = Path(path)
+        p = Path(path)  # type: ignore[arg-type]  # path is None only with data given
         if not p.is_file():
             raise RecipeError(source, None, "no such recipe file" if not p.exists() else "is not a file")
         try:
