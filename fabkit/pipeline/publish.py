@@ -71,12 +71,12 @@ def publish(
     # up to date, and nobody replacing it: a build publishing this print right now (another variant)
     # is waited for, and what it leaves is checked again under the lock
     if why is None and not printfolder.has_leftovers(prints, name) and not printfolder.is_busy(prints, name):
-        return _up_to_date(folder, report)
+        return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
     with printfolder.locked(prints, name):
         notes.extend(printfolder.recover(prints, name))
         why, report = printfolder.verify(folder, keys, read="report.json")
         if why is None:  # another build published the same print while this one waited for the lock
-            return _up_to_date(folder, report)
+            return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
         record = printfolder.read_record(folder)
         if record is not None and record["keys"] == keys:
             notes.append(f"{folder}/: {why}; republished")
@@ -161,9 +161,9 @@ def _colour_regions(final: Solid, load: Loader) -> dict:
     from fabkit.report.validate import model_regions
 
     names = list(final.info.get("label_names") or [])
-    n = max(len(names), int(final.face_labels.max(initial=-1)) + 1)
+    n = max(len(names), int(final.face_labels.max(initial=-1)) + 1)  # type: ignore[union-attr]  # Solid sets face_labels
     names += [f"region {i}" for i in range(len(names), n)]
-    extruder = region_extruders(final.face_labels, n, model_regions(load("simplify")))
+    extruder = region_extruders(final.face_labels, n, model_regions(load("simplify")))  # type: ignore[arg-type]  # Solid sets face_labels
     order = np.argsort(extruder, kind="stable")
     painted = [names[i] for i in order if extruder[i]]
     return {"filaments": max(1, len(painted)), "colour_regions": painted}

@@ -209,7 +209,7 @@ def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:
 
 def _take_warning_filters(filters: list) -> None:
     """In a worker of :func:`build_many`: the parent's warning filters (the CLI hides numpy's RuntimeWarnings)."""
-    warnings.filters[:] = filters
+    warnings.filters[:] = filters  # type: ignore[index]  # a list at run time; typeshed types it as a Sequence
 
 
 def build_guarded(recipe_path, **kwargs) -> BuildResult:

@@ -180,7 +180,7 @@ def validate(
 
     printer = resolve_printer(section.printer.profile, section.printer.model_dump(exclude={"profile"}))
     material = resolve_material(section.material, profile=section.printer.profile)
-    handoff = None
+    handoff: dict[str, Any] | None = None
     if handoff_overhang_deg is not None and printer["profile"] == "fdm":
         from fabkit.io.slicer_config import handoff_settings
 
