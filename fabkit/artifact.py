@@ -164,3 +164,20 @@ def load(path: Path) -> Artifact:
     except OSError as exc:
         raise CacheCorrupt(f"{path}: {exc.strerror}") from None
     return from_bytes(data, str(path))
+
+
+#: A stage whose outputs are files (a target other than ``print``: ``paper``, ``crochet``) carries
+#: them in its artifact as uint8 arrays named ``file/<name>``, its ``report.json`` section as the info;
+#: publishing writes them as ``NAME-<name>`` beside the print without knowing what they are.
+PREFIX = "file/"
+
+
+def files_artifact(files: dict[str, bytes], report: dict) -> Artifact:
+    """An artifact holding ``files`` (name -> bytes) and ``report`` (the target's report section) as info."""
+    arrays = {PREFIX + name: np.frombuffer(data, dtype=np.uint8).copy() for name, data in files.items()}
+    return Artifact(arrays=arrays, info={"report": report, "files": sorted(files)})
+
+
+def artifact_files(art: Artifact) -> list[tuple[str, bytes]]:
+    """The ``(name, bytes)`` files of a :func:`files_artifact`, in name order."""
+    return [(name, art.arrays[PREFIX + name].tobytes()) for name in art.info.get("files", [])]

@@ -5,9 +5,9 @@
 * :mod:`~fabkit.pipeline.cache`: the content-addressed artifact store;
 * :mod:`~fabkit.pipeline.publish` and :mod:`~fabkit.pipeline.printfolder`:
   prints/NAME/ written as a whole, under a lock, with a build record;
-* :mod:`~fabkit.pipeline.folders`: the folders a build writes, checked first;
-* :mod:`~fabkit.pipeline.targets`: the files of the ``make`` targets other than ``print``.
+* :mod:`~fabkit.pipeline.folders`: the folders a build writes, checked first.
 
-This package's face imports nothing, so a stage can use
-:mod:`~fabkit.pipeline.targets` without loading the runner.
+The stages know nothing of it: they return artifacts, and the files of the
+``make`` targets other than ``print`` travel in them
+(:func:`fabkit.artifact.files_artifact`).
 """

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from fabkit import __version__
+from fabkit.artifact import artifact_files
 from fabkit.pipeline import printfolder
 from fabkit.mesh import EDGE, Embedding, IntrinsicMesh, Solid
 
@@ -52,7 +53,7 @@ def publish(
     ``print``: the STL, 3MF, the embedded surface, the renders and report.html
     (with ``support.supports: slicer`` the 3MF also carries the PrusaSlicer
     settings validate chose, ``validate.info["handoff"]``);
-    ``paper`` and ``crochet``: the files their stages carry (:mod:`fabkit.pipeline.targets`),
+    ``paper`` and ``crochet``: the files their stages carry (:func:`fabkit.artifact.files_artifact`),
     named ``NAME-paper.pdf`` and so on; always report.json, last.
 
     Nothing is written when the folder already holds this build's files as
@@ -94,8 +95,6 @@ def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
 
 def _files(recipe: "Recipe", keys: dict, load: Loader) -> tuple[list[tuple[str, bytes]], dict]:
     """The folder's files, (name, bytes) in order, and the report."""
-    from fabkit.pipeline.targets import target_outputs
-
     files: list[tuple[str, bytes]] = []
     images: dict[str, bytes] = {}
     if "print" in recipe.make:
@@ -234,3 +233,20 @@ def compose_report(recipe, load: Loader, surface: IntrinsicMesh, embedding: Embe
         "checks": checks,
         "ok": ok,
     }
+
+
+def target_outputs(recipe, load) -> tuple[list[tuple[str, bytes]], dict]:
+    """The files (``NAME-<name>``, bytes) and report sections of the recipe's targets other than ``print``;
+    ``load``: a stage's artifact by name."""
+    from fabkit.stages import TARGETS
+
+    files: list[tuple[str, bytes]] = []
+    sections: dict = {}
+    for target in recipe.make:
+        if target == "print":
+            continue
+        for stage in TARGETS[target]:
+            art = load(stage)
+            files += [(f"{recipe.name}-{name}", data) for name, data in artifact_files(art)]
+            sections[target] = dict(art.info.get("report", {}))
+    return files, sections

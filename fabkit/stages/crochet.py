@@ -68,7 +68,7 @@ def run(params: dict, inputs: dict, progress):
     """Write the pattern; see :func:`fabkit.crochet.make_pattern`."""
     from fabkit.crochet import make_pattern
     from fabkit.stages.surface import section_from_params
-    from fabkit.pipeline.targets import files_artifact
+    from fabkit.artifact import files_artifact
 
     surface = section_from_params(params["surface"])
     progress.update(f"crochet pattern of the {surface.kind}")

@@ -68,7 +68,7 @@ def run(params: dict, inputs: dict, progress):
     """Cut, flatten and draw; see :func:`fabkit.paper.make_template`."""
     from fabkit.mesh import IntrinsicMesh
     from fabkit.paper import make_template
-    from fabkit.pipeline.targets import files_artifact
+    from fabkit.artifact import files_artifact
 
     mesh = IntrinsicMesh.from_artifact(inputs["surface"])
     files, report = make_template(
