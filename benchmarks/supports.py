@@ -14,8 +14,9 @@ defaults (its own profile: 0.3 mm layers, 0.4 mm nozzle), one at a time:
 Each gives PrusaSlicer's estimated printing time, the filament it uses
 (mm and cm^3) and how long slicing took. The figures go to
 benchmarks/supports.json; prints/README.md's gallery table and
-benchmarks/README.md quote them. Slicing runs two recipes at a time by default
-(``-j``): on 2 cores the slicing seconds are then those of a shared machine.
+benchmarks/README.md quote them. One slicing runs at a time by default, so
+that PrusaSlicer has the machine's cores as a user's would (``-j 2`` halves
+the wall time and roughly doubles every slicing's seconds on 2 cores).
 """
 
 from __future__ import annotations
@@ -171,7 +172,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*", help="recipe names (default: every recipe that makes a print)")
     ap.add_argument("--table-only", action="store_true", help="print the table of the last run")
-    ap.add_argument("-j", "--jobs", type=int, default=2, help="builds and slicings at once (default 2)")
+    ap.add_argument("-j", "--jobs", type=int, default=1, help="builds and slicings at once (default 1: slicing times as a user sees them)")
     args = ap.parse_args(argv)
     from fabkit.recipe import load_recipe
 
