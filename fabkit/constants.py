@@ -19,13 +19,6 @@ class Tolerances:
     #: outline vertices closer than this (mm) are merged after a polygon offset (Clipper's offsets
     #: leave near-duplicates that would weld together in a float32 STL): the base plate
     outline_clean_mm: float = 1e-3
-    #: what a union must leave no edge shorter nor face thinner than (mm): ten times the weld
-    #: tolerance that the degenerate check uses
-    sliver_mm: float = 10 * 1e-5
-    #: edges shorter and faces thinner than this (mm) are repaired after a sweep's union: a
-    #: micrometre, far below print resolution, and ten times ``sliver_mm``, so that the darts
-    #: (a thin triangle with one short edge) a later repair would try to flip are collapsed
-    repair_mm: float = 100 * 1e-5
     #: rays cast inward from random surface points to measure a wall
     wall_samples: int = 2000
     #: a wall's rays stop at this many wall thicknesses (a wall is measured, not the model across)
@@ -34,6 +27,19 @@ class Tolerances:
     sweep_extend: float = 0.125
     #: ... narrowing to this, so that where three meet each end stays inside the other two
     sweep_taper: float = 0.9
+
+    @property
+    def sliver_mm(self) -> float:
+        """What a union must leave no edge shorter nor face thinner than (mm): ten times the weld
+        tolerance that the degenerate check uses."""
+        return 10 * self.weld_mm
+
+    @property
+    def repair_mm(self) -> float:
+        """Edges shorter and faces thinner than this (mm) are repaired after a sweep's union: a
+        micrometre, far below print resolution, and ten times ``sliver_mm``, so that the darts (a thin
+        triangle with one short edge) a later repair would try to flip are collapsed."""
+        return 100 * self.weld_mm
 
 
 TOL = Tolerances()

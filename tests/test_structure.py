@@ -18,7 +18,7 @@ def test_no_import_cycle():
     assert not found, "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
-def test_the_cycle_finder_finds_a_cycle_and_a_function_local_import(tmp_path):
+def test_the_cycle_finder_finds_a_cycle_and_a_function_local_import():
     graph = {"fabkit.a": {"fabkit.b"}, "fabkit.b": {"fabkit.c"}, "fabkit.c": {"fabkit.a"}, "fabkit.d": {"fabkit.a"}}
     assert cycles(graph) == [["fabkit.a", "fabkit.b", "fabkit.c"]]
     # the graph counts an import inside a function

@@ -62,3 +62,22 @@ def extents(positions: np.ndarray) -> np.ndarray:
     if not len(P):
         return np.zeros(3)
     return P.max(axis=0) - P.min(axis=0)
+
+
+def scaled_positions(embedding, size_mm: float | None = None, scale: float | None = None) -> tuple[float, np.ndarray]:
+    """The print scale and the embedded positions at it, for a stage: ``(mm per unit, (n, 3) float64 mm)``.
+
+    ``size_mm`` and ``scale`` (mm per unit) as :func:`scale_mm` takes them.
+
+    Raises
+    ------
+    fabkit.errors.StageFailed
+        The scale cannot be had (see :func:`scale_mm`); the hint names the recipe keys.
+    """
+    from fabkit.errors import StageFailed
+
+    try:
+        s = scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale)
+    except ValueError as exc:
+        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
+    return s, np.asarray(embedding.positions, np.float64) * s

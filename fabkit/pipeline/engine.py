@@ -77,10 +77,6 @@ class Reason:
     versions: tuple[Any, int] | None = None
     detail: str = ""
 
-    @property
-    def runs(self) -> bool:
-        return self.why not in (Why.UP_TO_DATE, Why.UPSTREAM_UNCHANGED)
-
     def __str__(self) -> str:
         if self.why is Why.VERSION and self.versions is not None:
             return f"{self.why.value} ({self.versions[0]} -> {self.versions[1]})"

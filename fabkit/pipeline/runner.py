@@ -123,41 +123,41 @@ def build(
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}; nothing was built"
         return result
-    runner = Engine(cache, plans, stages, force=force, progress_factory=progress_factory or no_progress, on_stage=on_stage or (lambda plan: None))
+    engine = Engine(cache, plans, stages, force=force, progress_factory=progress_factory or no_progress, on_stage=on_stage or (lambda plan: None))
     try:
         published = _published(plans, until, result.folder)
         # cached artifacts are read when a stage runs or the outputs must be written
-        runner.execute(load_cached=any(p.run for p in plans) or (published is not None and published[0] is not None))
+        engine.execute(load_cached=any(p.run for p in plans) or (published is not None and published[0] is not None))
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
-        _finish(cache, recipe, plans, runner, result)
+        _finish(cache, recipe, plans, engine, result)
         return result
     except StageFailed as exc:
         failed = next((p.name for p in plans if p.status is Status.FAILED), "?")
         result.ok, result.exit_code = False, 1
         result.error = f"{recipe.path}: stage {failed} failed: {exc}"
-        _finish(cache, recipe, plans, runner, result)
+        _finish(cache, recipe, plans, engine, result)
         return result
     except FabkitError as exc:
         failed = next((p.name for p in plans if p.status is Status.FAILED), "?")
         result.ok, result.exit_code = False, exc.exit_code
         result.error = f"{recipe.path}: stage {failed}: {exc}"
-        _finish(cache, recipe, plans, runner, result)
+        _finish(cache, recipe, plans, engine, result)
         return result
-    _finish(cache, recipe, plans, runner, result)
+    _finish(cache, recipe, plans, engine, result)
     if until is not None:
         result.notes.append(f"stopped after {until} (--until): {result.folder}/ left as it was")
         return result
     from fabkit.pipeline.publish import publish
 
-    seen = len(runner.notes)
+    seen = len(engine.notes)
     try:
-        result.outputs, result.report, result.published = publish(recipe, runner.keys, runner.artifact, prints / recipe.name, verified=published, notes=runner.notes)
+        result.outputs, result.report, result.published = publish(recipe, engine.keys, engine.artifact, prints / recipe.name, verified=published, notes=engine.notes)
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}"
         return result
     finally:
-        result.notes.extend(runner.notes[seen:])
+        result.notes.extend(engine.notes[seen:])
     result.ok = bool(result.report.get("ok", False))
     result.exit_code = 0 if result.ok else 1
     if not result.ok:
@@ -176,12 +176,12 @@ def _published(plans: list[StagePlan], until: str | None, folder: Path) -> tuple
     return verify(folder, {p.name: p.key for p in plans}, read="report.json")
 
 
-def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], runner: Engine, result: BuildResult) -> None:
+def _finish(cache: Cache, recipe: Recipe, plans: list[StagePlan], engine: Engine, result: BuildResult) -> None:
     try:
         cache.write_record(recipe.name, records(plans))
     except OutputError as exc:  # the record only explains reruns; the build's own error, if any, says more
-        runner.notes.append(f"the build record was not updated: {exc}")
-    result.notes.extend(runner.notes)
+        engine.notes.append(f"the build record was not updated: {exc}")
+    result.notes.extend(engine.notes)
 
 
 def build_many(recipes: list[str], jobs: int, **kwargs) -> list[BuildResult]:

@@ -54,13 +54,9 @@ def check_surface(
     from fabkit.errors import StageFailed
     from fabkit.fab.check.clearance import clearance
     from fabkit.meshops.intersect import intersecting_pairs
-    from fabkit.meshops.scale import scale_mm as _scale_mm
+    from fabkit.meshops.scale import scaled_positions
 
-    try:
-        s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)
-    except ValueError as exc:
-        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
-    P = np.asarray(embedding.positions, np.float64) * s
+    s, P = scaled_positions(embedding, size_mm, scale_mm)
     F = np.asarray(surface.faces, np.int64)
     if progress is not None:
         progress.update(f"self-intersections of {len(F)} faces")

@@ -30,8 +30,6 @@ import numpy as np
 from fabkit.constants import TOL
 
 
-
-
 @dataclass(frozen=True)
 class BaseOptions:
     """Dimensions of the base kinds, mm.
@@ -143,25 +141,26 @@ def _outline(shadow, opt: BaseOptions):
     return out.simplify(TOL.outline_clean_mm)
 
 
+def _slab_plan(kind: str, outline, opt: BaseOptions) -> BasePlan:
+    """A flat base of ``base_height_mm`` over ``outline`` (a CrossSection), the model sunk into it."""
+    ov = _overlap(opt)
+    return BasePlan(
+        lift_mm=opt.base_height_mm - ov,
+        part=outline.extrude(opt.base_height_mm),
+        info={"kind": kind, "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
+        contains=_slab(outline, opt.base_height_mm),
+    )
+
+
 def _plate(model, opt: BaseOptions) -> BasePlan:
     from fabkit.meshops import manifold as m3
 
-    ov = _overlap(opt)
-    shadow = m3.hull_2d(_model_xy(model))
-    outline = _outline(shadow, opt)
-    part = outline.extrude(opt.base_height_mm)
-    return BasePlan(
-        lift_mm=opt.base_height_mm - ov,
-        part=part,
-        info={"kind": "plate", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
-        contains=_slab(outline, opt.base_height_mm),
-    )
+    return _slab_plan("plate", _outline(m3.hull_2d(_model_xy(model)), opt), opt)
 
 
 def _rim(model, opt: BaseOptions) -> BasePlan:
     from fabkit.meshops import manifold as m3
 
-    ov = _overlap(opt)
     lo, hi = np.asarray(model.bounding_box()[:3]), np.asarray(model.bounding_box()[3:])
     pad = 1.0
     slab = m3.cube((hi[0] - lo[0] + 2 * pad, hi[1] - lo[1] + 2 * pad, opt.rim_probe_mm)).translate(
@@ -169,14 +168,7 @@ def _rim(model, opt: BaseOptions) -> BasePlan:
     )
     band = model ^ slab
     shadow = m3.cross_section(band.project().to_polygons(), "positive")
-    outline = _outline(shadow, opt)
-    part = outline.extrude(opt.base_height_mm)
-    return BasePlan(
-        lift_mm=opt.base_height_mm - ov,
-        part=part,
-        info={"kind": "rim", "height_mm": opt.base_height_mm, "area_mm2": float(outline.area()), "overlap_mm": ov},
-        contains=_slab(outline, opt.base_height_mm),
-    )
+    return _slab_plan("rim", _outline(shadow, opt), opt)
 
 
 def _pedestal(model, opt: BaseOptions) -> BasePlan:

@@ -33,7 +33,6 @@ from fabkit.constants import TOL
 AROUND = 12
 
 
-
 def graph_figures(segments: np.ndarray) -> tuple[int, int, int]:
     """(vertices, edges, connected pieces) of the graph of ``segments``."""
     from scipy.sparse import coo_matrix
@@ -95,8 +94,7 @@ def lattice_solid(
         union fails manifold3d's or the self-intersection check.
     """
     from fabkit.errors import StageFailed
-    from fabkit.meshops.scale import extents
-    from fabkit.meshops.scale import scale_mm as _scale_mm
+    from fabkit.meshops.scale import extents, scaled_positions
     from fabkit.meshops.solidify import mesh_area, mesh_volume, solid_problems
     from fabkit.meshops.sweep import ring_points, tube, union_labelled
     from fabkit.fab.thicken.geometry import face_normals, vertex_normals
@@ -110,11 +108,7 @@ def lattice_solid(
         edges = tile_edges(surface)
     except ValueError as exc:
         raise StageFailed(f"thicken.mode 'lattice': {exc}", hint="thicken.mode: solid") from None
-    try:
-        s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)
-    except ValueError as exc:
-        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
-    V = np.asarray(embedding.positions, np.float64) * s
+    s, V = scaled_positions(embedding, size_mm, scale_mm)
     if not np.all(np.isfinite(V)):
         raise StageFailed("the embedding has non-finite positions", hint="embed.max_iterations")
     n_joints, n_segments, pieces = graph_figures(edges.segments)

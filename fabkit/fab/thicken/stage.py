@@ -7,8 +7,7 @@ import time
 import numpy as np
 
 from fabkit.constants import TOL
-from fabkit.meshops.scale import extents
-from fabkit.meshops.scale import scale_mm as _scale_mm
+from fabkit.meshops.scale import extents, scaled_positions
 from fabkit.meshops.repair import compact
 
 
@@ -73,11 +72,7 @@ def thicken_surface(
     from fabkit.mesh import Solid
 
     t0 = time.monotonic()
-    try:
-        s = _scale_mm(embedding.positions, size_mm=size_mm, scale_mm=scale_mm)
-    except ValueError as exc:
-        raise StageFailed(f"cannot scale the surface: {exc}", hint="thicken.size_mm or thicken.scale_mm") from None
-    V = np.asarray(embedding.positions, np.float64) * s
+    s, V = scaled_positions(embedding, size_mm, scale_mm)
     F = np.asarray(surface.faces, np.int64)
     if not np.all(np.isfinite(V)):
         raise StageFailed("the embedding has non-finite positions", hint="embed.max_iterations")
