@@ -256,10 +256,15 @@ def _ruffled_disk():
 
 
 def test_struts_can_land_on_the_model():
-    """A torus standing upright: the top arc's underside is held from the bottom arc."""
+    """A tunnel: the roof's underside is held from the floor, where no branch can lean out to the bed.
+
+    A torus standing upright, stretched along y to 36 mm deep: from the middle
+    of its 18 mm high hole a branch at 44 degrees reaches 17 mm sideways, not
+    out of it. (A thin torus's roof gets its branches round the tube to the bed.)
+    """
     from fabkit.meshops import manifold as m3
 
-    torus = m3.revolve(m3.circle(3, 24).translate((12, 0)), 48).rotate((90, 0, 0))
+    torus = m3.revolve(m3.circle(3, 24).translate((12, 0)), 48).rotate((90, 0, 0)).scale((1, 6, 1))
     s = stand(_solid(torus), StandOptions(base="none", supports="auto", orient="none"))
     check_body(s)
     assert s.info["supports_landing"]["model"] > 0
@@ -616,6 +621,31 @@ def test_two_level_dips_apart_each_get_a_strut():
     flat = np.array(box.vertices) + (0.0, 0.0, 20.0)
     sp = support_points(flat, np.array(box.faces), StrutOptions(), rest_z_mm=None)
     assert (sp.kinds == 1).sum() <= 1
+
+
+def test_a_flat_ceiling_is_held_everywhere_by_fewer_tips_than_one_per_spacing_square():
+    """The tips are a set cover of the underside: every point within a spacing of one, with few to spare.
+
+    A 60 x 60 mm ceiling at spacing 6 mm: one tip per spacing square would be
+    100. Discs of radius 0.9 x 6 mm cover the plane at best in a hexagonal
+    lattice, (3 sqrt 3 / 2) r^2 each (Kershner), so no cover has fewer than 47.5.
+    """
+    trimesh = pytest.importorskip("trimesh")
+    from fabkit.fab.support.struts import COVER, support_points
+
+    box = trimesh.creation.box(extents=(60.0, 60.0, 4.0)).subdivide().subdivide()
+    V = np.array(box.vertices) + (0.0, 0.0, 20.0)
+    opts = StrutOptions(spacing_mm=6.0)
+    sp = support_points(V, np.array(box.faces), opts, rest_z_mm=None)
+    tips = sp.points[sp.kinds == 0]
+    assert np.allclose(tips[:, 2], 18.0)  # on the ceiling
+    r = COVER * opts.spacing_mm
+    assert 3600.0 / (1.5 * np.sqrt(3.0) * r * r) <= len(tips) <= 0.75 * (60.0 / opts.spacing_mm) ** 2
+    g = np.linspace(-30.0, 30.0, 121)
+    gx, gy = np.meshgrid(g, g)
+    d = np.linalg.norm(np.column_stack([gx.ravel(), gy.ravel()])[:, None, :] - tips[None, :, :2], axis=2).min(axis=1)
+    assert np.quantile(d, 0.99) <= opts.spacing_mm  # what validate counts as held
+    assert d.max() <= r + 0.25 * opts.spacing_mm  # the corners, past the last samples (a quarter spacing apart)
 
 
 def test_base_outline_has_no_spike_or_slit_a_micrometre_wide():

@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.schema import SectionModel, derive
 
-VERSION = 16
+VERSION = 17
 
 
 class Section(SectionModel):
@@ -87,8 +87,9 @@ class Section(SectionModel):
         6.0,
         gt=0.5,
         le=100,
-        description="distance between support tips under an overhang (one per cube of this side), mm; "
-        "validate counts an overhang within this reach of a tip as held",
+        description="how far apart support tips stand under an overhang, mm: every overhanging point gets a tip within "
+        "0.9 of this, horizontally and below it, from as few tips as a greedy cover finds; validate counts an overhang "
+        "within this reach of a tip as held",
     )
     max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 

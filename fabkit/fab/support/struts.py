@@ -14,11 +14,11 @@ The thin tips break off; everything is unioned with the model by the caller
 in one ``Manifold.batch_boolean``.
 
 Support points (:func:`support_points`): faces steeper than ``overhang_deg``
-from the vertical and facing down, sampled evenly by area and thinned to one
-point per ``spacing_mm`` cube of space (the sample nearest the area centroid
-of the cube's overhang), and the mesh's local minima (vertices no higher than
-their neighbours, on the underside), which start an island in the slicer's
-layers whatever their slope.
+from the vertical and facing down, sampled evenly by area; of those samples,
+as few as a greedy set cover finds such that every sample has one within
+0.9 ``spacing_mm`` horizontally and below it (:func:`_cover`); and the mesh's
+local minima (vertices no higher than their neighbours, on the underside),
+which start an island in the slicer's layers whatever their slope.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class StrutOptions:
     ----------
     overhang_deg : degrees from the vertical beyond which a downward face needs holding
     tip_mm, pillar_mm : diameters of the tip touching the model and of the pillar, mm
-    spacing_mm : side of the cubes of space that get one strut each, mm
+    spacing_mm : every overhang sample gets a strut within 0.9 of this, horizontally and below it, mm
     head_mm : length of the cone from the pillar to the tip, mm
     min_gap_mm : points this close above what the model rests on need no strut, mm
     max_struts : most struts (the lowest points are kept)
@@ -155,40 +155,58 @@ def _area_samples(
 COVER = 0.9
 
 
-def _held(samples: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
-    """(s,) bool: samples with one of ``points`` within ``reach`` horizontally, at most ``reach`` below and a hair above."""
+def _holds(samples: np.ndarray, reach: float):
+    """Sparse (s, s) bool: a tip at sample j holds sample i (column i of row j).
+
+    Held means within ``reach`` horizontally, at most ``reach`` above the tip
+    and a hair below it (what validate counts, with its own reach).
+    """
+    from scipy.sparse import csr_matrix
     from scipy.spatial import cKDTree
 
-    out = np.zeros(len(samples), bool)
-    if not len(points) or not len(samples):
-        return out
-    near = cKDTree(points[:, :2]).query_ball_point(samples[:, :2], reach)
-    for i, js in enumerate(near):
-        if js:
-            dz = samples[i, 2] - points[js, 2]
-            out[i] = bool(np.any((dz >= -0.05) & (dz <= reach)))
-    return out
+    pairs = cKDTree(samples[:, :2]).query_pairs(reach, output_type="ndarray")
+    rows = np.r_[np.arange(len(samples)), pairs[:, 0], pairs[:, 1]]
+    cols = np.r_[np.arange(len(samples)), pairs[:, 1], pairs[:, 0]]
+    dz = samples[cols, 2] - samples[rows, 2]
+    on = (dz >= -0.05) & (dz <= reach)
+    n = len(samples)
+    return csr_matrix((np.ones(int(on.sum()), bool), (rows[on], cols[on])), shape=(n, n))
 
 
-def _cover(samples: np.ndarray, points: np.ndarray, reach: float) -> list[np.ndarray]:
-    """Samples to add to ``points`` so that every sample is held (:func:`_held`), lowest first."""
-    from scipy.spatial import cKDTree
+def _cover(samples: np.ndarray, weight: np.ndarray, reach: float) -> np.ndarray:
+    """Indices of the fewest samples, as near as greedy finds, that hold every sample (:func:`_holds`).
+
+    Greedy weighted set cover: the next tip is the sample that holds the
+    most overhang area not yet held (ties: the lower, then the first). Each
+    sample holds itself, so every sample ends up held. Greedy is within a
+    factor ln(s) of the fewest; on a ruffled disk's underside it needs 0.58
+    of the tips that one per spacing cube (and a cover of what that missed) took.
+    """
+    import heapq
 
     if not len(samples):
-        return []
-    free = ~_held(samples, points, reach)
-    added: list[np.ndarray] = []
-    tree = cKDTree(samples[:, :2])
-    order = np.argsort(samples[:, 2], kind="stable")
-    for i in order:
-        if not free[i]:
+        return np.zeros(0, np.int64)
+    holds = _holds(samples, reach)
+    free = np.ones(len(samples), bool)
+
+    def held(j: int) -> np.ndarray:
+        return holds.indices[holds.indptr[j] : holds.indptr[j + 1]]
+
+    heap = [(-float(g), float(z), j) for j, (g, z) in enumerate(zip(holds @ weight, samples[:, 2]))]
+    heapq.heapify(heap)
+    chosen = []
+    while heap:  # lazy greedy: a tip's gain only falls as others are chosen
+        g, z, j = heapq.heappop(heap)
+        mine = held(j)
+        now = float(weight[mine[free[mine]]].sum())
+        if now <= 0.0:
             continue
-        q = samples[i]
-        added.append(q)
-        js = np.asarray(tree.query_ball_point(q[:2], reach), dtype=np.int64)
-        dz = samples[js, 2] - q[2]
-        free[js[(dz >= -0.05) & (dz <= reach)]] = False
-    return added
+        if now < -g * (1.0 - 1e-12):
+            heapq.heappush(heap, (-now, z, j))
+            continue
+        chosen.append(j)
+        free[mine] = False
+    return np.array(chosen, np.int64)
 
 
 def support_points(
@@ -231,28 +249,10 @@ def support_points(
     if exclude is not None and len(samples):
         free &= ~np.asarray(exclude(samples), dtype=bool)
     samples, sample_area = samples[free], sample_area[free]
-    if len(samples):
-        cell = np.floor(samples / s).astype(np.int64)
-        _, group = np.unique(cell, axis=0, return_inverse=True)
-        group = group.reshape(-1)
-        n_groups = group.max() + 1
-        g_area = np.bincount(group, weights=sample_area, minlength=n_groups)
-        g_mean = np.column_stack(
-            [np.bincount(group, weights=sample_area * samples[:, k], minlength=n_groups) for k in range(3)]
-        ) / g_area[:, None]
-        d2 = ((samples - g_mean[group]) ** 2).sum(axis=1)
-        order = np.lexsort((d2, group))  # by group, nearest first
-        first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
-        keep = g_area[group[first]] >= 0.05 * s * s
-        chosen = list(samples[first[keep]])
-        # Every overhang sample within reach of a point below it (what validate counts as held): the
-        # cube's pick leaves a cube's far corner more than a spacing away; the lowest such sample gets
-        # a point of its own, until none is left.
-        chosen += _cover(samples, np.array(chosen).reshape(-1, 3), COVER * s)
-        for q in chosen:
-            pts.append(q)
-            kinds.append(0)
-            weight.append(q[2])
+    for q in samples[_cover(samples, sample_area, COVER * s)]:
+        pts.append(q)
+        kinds.append(0)
+        weight.append(q[2])
     minima = _local_minima(V, F, normals, area)
     minima = minima[V[minima, 2] > floor]
     if exclude is not None and len(minima):

@@ -606,11 +606,21 @@ def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
     parents = np.bincount(tree.edges[:, 1], minlength=n) if len(tree.edges) else np.zeros(n, int)
     balls = set(np.flatnonzero(parents >= 2).tolist())
 
+    def above_bed(part):
+        """The part, cut at the bed where it reaches below it (else the print would stand on it, lifted off the base)."""
+        lo = part.bounding_box()
+        if lo[2] >= 0.0:
+            return part
+        size = 2.0 * max(lo[3] - lo[0], lo[4] - lo[1], lo[5] - lo[2]) + 1.0
+        box = m3.cube((size, size, size)).translate((0.5 * (lo[0] + lo[3] - size), 0.5 * (lo[1] + lo[4] - size), 0.0))
+        return m3.intersection([part, box])
+
     def add_tube(pts, r):
         d = np.diff(pts, axis=0)
         d = np.concatenate([d[:1], d])
         ref = np.where(np.abs(d[:, 0:1]) < 0.9 * np.linalg.norm(d, axis=1)[:, None], [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-        parts.append(tube(pts, ref, section, r))
+        # a thick branch that leans into its foot tilts its last ring: that ring's low side dips below the bed
+        parts.append(above_bed(tube(pts, ref, section, r)))
 
     for path in chains(tree):
         r = tree.radius[path].copy()
@@ -633,8 +643,5 @@ def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
     for j in sorted(balls):
         rb = JOINT_BALL * float(tree.radius[j])
         c = tree.points[j]
-        ball = m3.sphere(rb, segments).rotate(twist).translate(tuple(float(x) for x in c))
-        if c[2] - rb < 0.0:  # a joint by the bed: its ball stops at the bed
-            ball = m3.intersection([ball, m3.cube((4 * rb, 4 * rb, 4 * rb)).translate((c[0] - 2 * rb, c[1] - 2 * rb, 0.0))])
-        parts.append(ball)
+        parts.append(above_bed(m3.sphere(rb, segments).rotate(twist).translate(tuple(float(x) for x in c))))  # by the bed: stops there
     return parts
