@@ -146,3 +146,26 @@ def test_a_straight_branch_is_one_tube_and_a_bend_keeps_its_ring():
     kinked = np.full(101, 0.5)
     kinked[60:] = 0.5 + 10 * RING_TOLERANCE_MM  # the radius steps at node 60
     assert {59, 60} <= set(_fewer_rings(straight, kinked))
+
+
+def test_a_thick_branch_leaning_into_its_foot_stops_at_the_bed():
+    """A trunk 3.5 mm wide that steps 0.06 mm sideways just above its foot tilts that ring 44 degrees.
+
+    Its low side would reach 0.09 mm below the bed and the whole print would
+    stand on it, the base lifted off the bed. The parts are cut at z = 0.
+    """
+    from fabkit.fab.support.trees import Tree, tree_parts
+
+    tree = Tree(
+        points=np.array([(0.0, 0.0, 10.0), (0.0, 0.0, 1.066), (0.063, 0.0, 1.0), (0.063, 0.0, 0.0)]),
+        radius=np.array([0.5, 1.75, 1.75, 3.5]),
+        edges=np.array([(0, 1), (1, 2), (2, 3)]),
+        tips=np.array([0]),
+        ends={3: "bed"},
+    )
+    united = m3.union(tree_parts(tree, segments=8))
+    lo = united.bounding_box()
+    assert lo[2] == pytest.approx(0.0, abs=1e-6)
+    V, F = _arrays(united)
+    flat = np.all(np.abs(V[F, 2]) < 1e-6, axis=1)
+    assert flat.sum() >= 6  # the foot stands on the bed on a face of its own
