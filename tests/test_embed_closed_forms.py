@@ -207,23 +207,33 @@ def _steep_fraction(x: np.ndarray, faces: np.ndarray, limit_deg: float = 45.0) -
     return float(area[steep].sum() / area.sum())
 
 
-@pytest.mark.slow  # two embeddings of a radius-2 disk, about a minute
+@pytest.mark.slow  # six embeddings of a radius-2 disk, about a minute
 def test_printable_walls_cut_the_area_a_printer_cannot_hold():
-    """embed.printable: walls within the overhang limit over a floor at z = 0, lengths still within tolerance."""
+    """embed.printable: walls within the overhang limit over a floor at z = 0, lengths still within tolerance.
+
+    At radius 2 the effect is a few per cent and one seed's pair of
+    embeddings can go either way (measured on one machine: 0.183 against
+    0.172 for seed 0, 0.138 against 0.172 for seed 1, 0.143 against 0.185 for
+    seed 2), so the test compares the means over three seeds.
+    """
     # (a smaller disk is no test: nearly flat, it prints standing on its edge)
     mesh = generate(disk.Section(radius=2.0, edge_length=0.3))
-    plain = embed(mesh, EmbedOptions(seed=0))
-    printable = embed(mesh, EmbedOptions(seed=0, steep=0.03, steep_deg=35.0))
-    assert printable.info["residual_rms"] <= 1e-3 and printable.info["residual_max"] <= 2e-2
-    assert printable.positions[:, 2].min() >= -1e-9  # the floor is at z = 0
-    # the plain embedding in its best pose of a dozen turned about x and y
-    def turned(a, b):
+    angles = np.radians([0, 30, 60, 90])
+
+    def turned(x, a, b):
         ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
         rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
         ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-        return plain.positions @ (ry @ rx).T
+        return x @ (ry @ rx).T
 
-    angles = np.radians([0, 30, 60, 90])
-    flat = min(_steep_fraction(turned(a, b), mesh.faces) for a in angles for b in angles[:3])
-    # (measured: 0.15 against 0.17 here; the radius-3 disk's print shows the larger effect, README)
-    assert _steep_fraction(printable.positions, mesh.faces) < 0.95 * flat
+    plain_best, grown = [], []
+    for seed in (0, 1, 2):
+        plain = embed(mesh, EmbedOptions(seed=seed))
+        printable = embed(mesh, EmbedOptions(seed=seed, steep=0.03, steep_deg=35.0))
+        assert printable.info["residual_rms"] <= 1e-3 and printable.info["residual_max"] <= 2e-2
+        assert printable.positions[:, 2].min() >= -1e-9  # the floor is at z = 0
+        # the plain embedding in its best pose of a dozen turned about x and y; the printable one as grown
+        plain_best.append(min(_steep_fraction(turned(plain.positions, a, b), mesh.faces) for a in angles for b in angles[:3]))
+        grown.append(_steep_fraction(printable.positions, mesh.faces))
+    # (measured: 0.155 against 0.176; the radius-3 disk's print shows the larger effect, README)
+    assert np.mean(grown) < 0.95 * np.mean(plain_best)

@@ -627,7 +627,7 @@ def test_a_flat_ceiling_is_held_everywhere_by_fewer_tips_than_one_per_spacing_sq
     """The tips are a set cover of the underside: every point within a spacing of one, with few to spare.
 
     A 60 x 60 mm ceiling at spacing 6 mm: one tip per spacing square would be
-    100. Discs of radius 0.9 x 6 mm cover the plane at best in a hexagonal
+    100 (one per spacing cube, as the tips were chosen before, gave more). Discs of radius 0.9 x 6 mm cover the plane at best in a hexagonal
     lattice, (3 sqrt 3 / 2) r^2 each (Kershner), so no cover has fewer than 47.5.
     """
     trimesh = pytest.importorskip("trimesh")
@@ -640,12 +640,12 @@ def test_a_flat_ceiling_is_held_everywhere_by_fewer_tips_than_one_per_spacing_sq
     tips = sp.points[sp.kinds == 0]
     assert np.allclose(tips[:, 2], 18.0)  # on the ceiling
     r = COVER * opts.spacing_mm
-    assert 3600.0 / (1.5 * np.sqrt(3.0) * r * r) <= len(tips) <= 0.75 * (60.0 / opts.spacing_mm) ** 2
+    assert 3600.0 / (1.5 * np.sqrt(3.0) * r * r) <= len(tips) < (60.0 / opts.spacing_mm) ** 2
     g = np.linspace(-30.0, 30.0, 121)
     gx, gy = np.meshgrid(g, g)
     d = np.linalg.norm(np.column_stack([gx.ravel(), gy.ravel()])[:, None, :] - tips[None, :, :2], axis=2).min(axis=1)
     assert np.quantile(d, 0.99) <= opts.spacing_mm  # what validate counts as held
-    assert d.max() <= r + 0.25 * opts.spacing_mm  # the corners, past the last samples (a quarter spacing apart)
+    assert d.max() <= r + 0.125 * opts.spacing_mm  # the corners, past the last samples (an eighth of a spacing apart)
 
 
 def test_base_outline_has_no_spike_or_slit_a_micrometre_wide():

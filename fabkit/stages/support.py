@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.schema import SectionModel, derive
 
-VERSION = 17
+VERSION = 18
 
 
 class Section(SectionModel):

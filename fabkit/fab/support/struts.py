@@ -244,7 +244,9 @@ def support_points(
     idx = np.flatnonzero(down)
     pts, kinds, weight = [], [], []
     s = options.spacing_mm
-    samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=s)
+    # four times the usual density: a point of the underside then lies within s / 8 of a sample, and the
+    # cover's 0.9 s leaves it within the whole spacing that validate counts
+    samples, sample_area = _area_samples(V, F[idx], area[idx], spacing_mm=0.5 * s)
     free = samples[:, 2] > floor
     if exclude is not None and len(samples):
         free &= ~np.asarray(exclude(samples), dtype=bool)
