@@ -69,16 +69,31 @@ def run_one(name: str, seed: int) -> dict:
     return out
 
 
+def _why(run: dict) -> str:
+    """A failed seed in a few words: it crosses itself, or how close its parts came against the wall."""
+    import re
+
+    text = run.get("error", "failed")
+    if "crosses itself" in text:
+        m = re.search(r"(\d+) face pairs", text)
+        return f"crosses itself ({m.group(1)} face pairs)" if m else "crosses itself"
+    m = re.search(r"come ([0-9.]+) mm close .* the ([0-9.]+) mm", text)
+    if m:
+        return f"{m.group(1)} mm apart, the wall needs {m.group(2)}"
+    m = re.search(r"come ([0-9.]+) mm close", text)
+    return f"{m.group(1)} mm apart, under the wall" if m else text.split(": ", 1)[-1]
+
+
 def table(saved: dict) -> str:
     lines = [
-        "| recipe | seeds that pass | embed s (median) | failures |",
+        "| recipe | seeds that pass | embed s (median) | seeds that fail, and why |",
         "|---|---|---|---|",
     ]
     for name, runs in saved["recipes"].items():
         passed = [r["seed"] for r in runs if r["ok"]]
         times = sorted(r["embed_s"] for r in runs if "embed_s" in r)
         median = f"{times[len(times) // 2]:.1f}" if times else "-"
-        fails = "; ".join(f"seed {r['seed']}: {r.get('error', 'failed')}" for r in runs if not r["ok"]) or "none"
+        fails = "; ".join(f"{r['seed']}: {_why(r)}" for r in runs if not r["ok"]) or "none"
         lines.append(f"| `{name}` | {len(passed)} of {len(runs)} | {median} | {fails} |")
     return "\n".join(lines)
 

@@ -179,8 +179,8 @@ def _cover(samples: np.ndarray, weight: np.ndarray, reach: float) -> np.ndarray:
     Greedy weighted set cover: the next tip is the sample that holds the
     most overhang area not yet held (ties: the lower, then the first). Each
     sample holds itself, so every sample ends up held. Greedy is within a
-    factor ln(s) of the fewest; on a ruffled disk's underside it needs 0.58
-    of the tips that one per spacing cube (and a cover of what that missed) took.
+    factor ln(s) of the fewest; under disk-r3's overhangs it needs 180 tips
+    where one per spacing cube (and a tip for each sample that missed) took 293.
     """
     import heapq
 
