@@ -383,6 +383,26 @@ def test_inside_polygons_even_odd():
     np.testing.assert_array_equal(inside_polygons(pts, [outer, hole]), [True, False, True, False, False, True])
 
 
+def test_inside_polygons_on_a_grid_is_the_pointwise_test_row_by_row():
+    """A grid's points (the tree supports' reach map asks for 240 000 a level) are cut row by row: the same answer.
+
+    The rows run through the polygons' vertices and along their edges, where
+    an even-odd test is most easily off by one.
+    """
+    from fabkit.fab.support.base import inside_polygons
+
+    t = np.linspace(0.0, 2 * np.pi, 37)[:-1]
+    star = np.column_stack([(6 + 3 * np.cos(5 * t)) * np.cos(t), (6 + 3 * np.sin(7 * t)) * np.sin(t)])
+    hole = np.array([[-2, -2], [-2, 2], [2, 2], [2, -2]], float)
+    g = np.arange(-10.0, 10.25, 0.25)
+    gx, gy = np.meshgrid(g, np.r_[g, star[:5, 1]])
+    grid = np.column_stack([gx.ravel(), gy.ravel()])
+    rowwise = inside_polygons(grid, [star, hole])
+    pointwise = np.array([inside_polygons(q[None], [star, hole])[0] for q in grid])
+    np.testing.assert_array_equal(rowwise, pointwise)
+    assert 0.2 < rowwise.mean() < 0.6  # the star, less its hole, covers part of the grid
+
+
 def test_struts_beside_a_pedestal_foot_stay_clear_of_it(mushroom):
     """A foot on the bed must not share the pedestal foot's bottom plane: struts there move off it."""
     bo = BaseOptions(foot_diameter_mm=24.0)  # the cap (radius 15) reaches 3 mm past the foot

@@ -88,15 +88,43 @@ def inside_polygons(xy: np.ndarray, polygons: list[np.ndarray]) -> np.ndarray:
     """
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
     inside = np.zeros(len(xy), dtype=bool)
-    x, y = xy[:, 0:1], xy[:, 1:2]
+    rows, row_of = np.unique(xy[:, 1], return_inverse=True)
+    row_of = row_of.reshape(-1)
     for poly in polygons:
         a = np.asarray(poly, np.float64)
         b = np.roll(a, -1, axis=0)
+        if 8 * len(rows) < len(xy):  # a grid's points share their rows: cut each row once
+            inside ^= _crossings_right_by_row(xy[:, 0], rows, row_of, a, b) % 2 == 1
+            continue
+        x, y = xy[:, 0:1], xy[:, 1:2]
         crosses = (a[:, 1] > y) != (b[:, 1] > y)  # (k, p)
         with np.errstate(divide="ignore", invalid="ignore"):
             x_at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
         inside ^= (np.count_nonzero(crosses & (x < x_at), axis=1) % 2).astype(bool)
     return inside
+
+
+def _crossings_right_by_row(x: np.ndarray, rows: np.ndarray, row_of: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k,) int: for each point, the polygon edges (a -> b) its row crosses to the right of it.
+
+    The same crossings, computed the same way, as the dense test counts:
+    an edge crosses the row at height y where one end is above y and the
+    other not, at x_at; it counts where x < x_at. Per row the crossings are
+    sorted once and the row's points looked up in them.
+    """
+    out = np.zeros(len(x), dtype=np.int64)
+    order = np.argsort(row_of, kind="stable")
+    bounds = np.searchsorted(row_of[order], np.arange(len(rows) + 1))
+    for r, y in enumerate(rows):
+        here = order[bounds[r] : bounds[r + 1]]
+        crosses = (a[:, 1] > y) != (b[:, 1] > y)
+        if not crosses.any():
+            continue
+        ac, bc = a[crosses], b[crosses]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_at = np.sort(ac[:, 0] + (y - ac[:, 1]) * (bc[:, 0] - ac[:, 0]) / (bc[:, 1] - ac[:, 1]))
+        out[here] = len(x_at) - np.searchsorted(x_at, x[here], side="right")
+    return out
 
 
 def _slab(outline, height_mm: float) -> Callable[[np.ndarray], np.ndarray]:
