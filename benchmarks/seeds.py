@@ -62,10 +62,10 @@ def run_one(name: str, seed: int) -> dict:
     check = stages.get("check")
     if check is not None and check.key and (cache / "check" / f"{check.key}.art").exists():
         info = load(cache / "check" / f"{check.key}.art").info
-        out["crossing_faces"] = info.get("intersecting_faces", info.get("intersections"))
+        out["crossing_faces"] = info.get("intersecting_faces")
         out["clearance_mm"] = info.get("min_clearance_mm")
     if not out["ok"]:
-        out["error"] = (result.error or "failed").splitlines()[0][:160]
+        out["error"] = (result.error or "failed").splitlines()[0]  # whole: _why reads the wall off its end
     return out
 
 

@@ -608,11 +608,11 @@ def tree_parts(tree: Tree, segments: int = 10, phase_deg: float = 0.0) -> list:
 
     def above_bed(part):
         """The part, cut at the bed where it reaches below it (else the print would stand on it, lifted off the base)."""
-        lo = part.bounding_box()
-        if lo[2] >= 0.0:
+        x0, y0, z0, x1, y1, z1 = part.bounding_box()
+        if z0 >= 0.0:
             return part
-        size = 2.0 * max(lo[3] - lo[0], lo[4] - lo[1], lo[5] - lo[2]) + 1.0
-        box = m3.cube((size, size, size)).translate((0.5 * (lo[0] + lo[3] - size), 0.5 * (lo[1] + lo[4] - size), 0.0))
+        size = 2.0 * max(x1 - x0, y1 - y0, z1 - z0) + 1.0
+        box = m3.cube((size, size, size)).translate((0.5 * (x0 + x1 - size), 0.5 * (y0 + y1 - size), 0.0))
         return m3.intersection([part, box])
 
     def add_tube(pts, r):
