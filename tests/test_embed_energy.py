@@ -7,7 +7,7 @@ import pytest
 
 from fabkit.embedding import intrinsic, quality
 from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Rising, Springs, Steepness, face_areas, vertex_areas
-from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
+from fabkit.embedding.repulsion import BarrierRepulsion, CoulombRepulsion, CutoffRepulsion
 from fabkit.surfaces import disk, generate
 
 
@@ -40,6 +40,8 @@ def _terms(mesh):
         "floor": Floor(z0=0.05, weight=7.0),
         "repulsion_cutoff": CutoffRepulsion(0.12, 0.2, 1.0, pd),
         "repulsion_coulomb": CoulombRepulsion(0.12, 0.2, 1.0, pd),
+        # its floors set at a gentler start, so that the crumpled configuration lies within the band, above them
+        "repulsion_barrier": BarrierRepulsion(0.08, 0.2, 1.0, pd, 1.3 * _config(mesh)),
         "steepness": Steepness(mesh.faces, face_areas(sides, -1.0), np.sin(np.radians(40.0)), -0.3, 0.4, 5.0, eps=1e-3),
         "steepness_everywhere": Steepness(mesh.faces, face_areas(sides, -1.0), np.sin(np.radians(30.0)), 0.0, 0.0, 5.0),
         "rising": Rising(mesh.edges[:, 0], mesh.edges[:, 1], np.full(len(mesh.edges), 0.02), np.full(len(mesh.edges), 3.0)),
@@ -50,7 +52,7 @@ def _terms(mesh):
     "name",
     [
         "springs", "hinge", "hinge_regularised", "gravity", "floor", "repulsion_cutoff", "repulsion_coulomb",
-        "steepness", "steepness_everywhere", "rising",
+        "repulsion_barrier", "steepness", "steepness_everywhere", "rising",
     ],
 )
 def test_gradient_matches_finite_differences(mesh, name):

@@ -14,7 +14,7 @@ import numpy as np
 
 from fabkit.embedding import intrinsic, quality
 from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Rising, Springs, Steepness, face_areas, vertex_areas
-from fabkit.embedding.repulsion import CoulombRepulsion, CutoffRepulsion
+from fabkit.embedding.repulsion import BarrierRepulsion, CoulombRepulsion, CutoffRepulsion
 from fabkit.embedding.schedule import Growth, grow
 from fabkit.embedding.solvers import SOLVERS, SolveResult, Stop
 from fabkit.embedding.start import STARTS, centre_uv
@@ -22,6 +22,14 @@ from fabkit.mesh import BEND, EDGE, SHEAR, Embedding, IntrinsicMesh
 
 #: Solver names of the embed section and the minimiser each uses.
 SOLVER_OF = {"default": "lbfgs", "lbfgs": "lbfgs", "gradient_descent": "gradient_descent", "dynamics": "dynamics"}
+
+#: Far pairs for the barrier, as for the soft repulsion: at least this many gaps apart on the surface.
+#: (A crease the surface is folded along, such as the printable walls' start, keeps its two leaves
+#: closer than that near its fold.)
+BARRIER_EXCLUSION_GAPS = 3.0
+
+#: Relaxations of the whole surface after the last, while pairs still start one below their floor.
+BARRIER_ROUNDS = 6
 
 #: Pin selections by name (see :func:`select_pins`).
 PIN_SELECTIONS = ("boundary", "boundary_inner", "boundary_outer", "centre")
@@ -50,7 +58,10 @@ class EmbedOptions:
     repulsion : float
         Weight of the repulsion (0 turns it off).
     repulsion_kind : str
-        ``cutoff`` (KD-tree, O(n log n)) or ``coulomb`` (all pairs, O(n^2)).
+        ``barrier`` (far pairs never come closer than the gap: see
+        :class:`fabkit.embedding.repulsion.BarrierRepulsion`; needs L-BFGS's line search),
+        ``cutoff`` (a soft penalty, KD-tree, O(n log n)), ``coulomb`` (all pairs,
+        O(n^2)), or ``auto``: barrier with L-BFGS, cutoff with the fixed-step solvers.
     gap : float or None, hyperbolic units
         Distance to keep between parts far apart on the surface (from the
         print's gap in mm and scale); None: one median edge length.
@@ -105,7 +116,7 @@ class EmbedOptions:
     max_iterations: int = 100_000
     time_limit_s: float = 600.0
     repulsion: float = 1.0
-    repulsion_kind: str = "cutoff"
+    repulsion_kind: str = "auto"
     gap: float | None = None
     scale_mm: float | None = None
     size_mm: float | None = None
@@ -303,7 +314,23 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         return intrinsic.distance(mesh.uv[a], mesh.uv[b], mesh.model, mesh.period)
 
     rep = {"gap": max(h, options.gap) if options.gap is not None else h}
-    repulsion_cls = {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[options.repulsion_kind]
+    kind = options.repulsion_kind
+    if kind == "auto":
+        kind = "barrier" if SOLVER_OF.get(options.solver) == "lbfgs" else "cutoff"
+    if kind not in ("barrier", "cutoff", "coulomb"):
+        raise ValueError(f"unknown repulsion_kind {options.repulsion_kind!r}; expected auto, barrier, cutoff or coulomb")
+    if kind == "barrier" and SOLVER_OF.get(options.solver) != "lbfgs":
+        raise ValueError(f"repulsion_kind barrier needs a line search: solver {options.solver!r} takes fixed steps (use cutoff)")
+    state_rep: dict[str, int] = {"lowered": 0}
+
+    def repulsion_term(x: np.ndarray, placed: np.ndarray):
+        g = rep["gap"]
+        active = np.nonzero(placed)[0]
+        if kind == "barrier":
+            term = BarrierRepulsion(g, BARRIER_EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active)
+            state_rep["lowered"] = term.lowered
+            return term
+        return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, 3.0 * g, options.repulsion, pair_distance, active=active)
 
     extra_terms: list = []
     if options.gravity:
@@ -379,8 +406,9 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         if rising is not None:
             terms.append(rising.subset(placed[rising.i] & placed[rising.j] & (is_free[rising.i] | is_free[rising.j])))
         if options.repulsion > 0:
-            g = rep["gap"]
-            terms.append(repulsion_cls(g, 3.0 * g, options.repulsion, pair_distance, active=np.nonzero(placed)[0]))
+            if kind == "barrier":  # the floors hold from the first ring: the gap follows the extent as it grows
+                _update_gap(rep, x[placed], options, h)
+            terms.append(repulsion_term(x, placed))
         for t in extra_terms:
             if isinstance(t, Gravity):
                 terms.append(Gravity(np.where(placed, t.weight, 0.0)))
@@ -454,9 +482,21 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         softened += 1
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
 
+    # Pairs that started a relaxation below their floor (placed there, or the gap grew with the print's
+    # extent) were only pushed out from where they were: relax again until none starts below.
+    rounds = 0
+    while kind == "barrier" and options.repulsion > 0 and state_rep["lowered"] and rounds < BARRIER_ROUNDS:
+        if time.monotonic() > deadline or budget["left"] <= 0:
+            break
+        rounds += 1
+        results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
+
     final = results[-1]
     emb = _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)
     emb.info["hinge_final"] = 0.0 if hinge is None else float(hinge.weight)
+    emb.info["repulsion_kind"] = kind
+    emb.info["barrier_rounds"] = rounds
+    emb.info["barrier_lowered"] = int(state_rep["lowered"])
     return emb
 
 

@@ -149,6 +149,11 @@ class Energy:
         self.magnitude = magnitude
         return total, grad
 
+    def max_step(self, x: np.ndarray, dx: np.ndarray) -> float:
+        """Largest ``t`` for which the step from ``x`` to ``x + t dx`` is allowed: the least bound of the
+        terms that set one (a barrier's collision-free step, :class:`fabkit.embedding.repulsion.BarrierRepulsion`), else inf."""
+        return min((term.max_step(x, dx) for term in self.terms if hasattr(term, "max_step")), default=float("inf"))
+
     def parts(self, x: np.ndarray) -> dict[str, float]:
         """Energy of each term by name (for reports)."""
         out: dict[str, float] = {}

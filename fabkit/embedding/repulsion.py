@@ -164,3 +164,187 @@ class CoulombRepulsion:
             f = coef[:, None] * d
             grad += _scatter(len(x), q[:, 0], f) - _scatter(len(x), q[:, 1], f)
         return energy, grad
+
+
+class BarrierRepulsion:
+    """A barrier between far-apart vertex pairs: no iterate brings a pair closer than its floor.
+
+    The Incremental Potential Contact scheme (Li et al. 2020) on vertex
+    pairs: a pair whose distance ``r`` is within ``width`` of its floor ``m``
+    costs ``-w (s - 1)^2 ln s`` with ``s = (r - m) / width`` (zero, with zero
+    slope, from ``s = 1`` on, and unbounded as ``r`` falls to ``m``), and
+    :meth:`max_step` bounds each line search so that no pair reaches its
+    floor along the step (point-point continuous collision detection, in
+    closed form). Every iterate therefore keeps every far pair above its floor.
+
+    A pair counts when its intrinsic distance ``D`` is at least ``exclusion``,
+    and its floor is ``min(gap, D / 2)``: with ``exclusion`` at least two
+    gaps, simply the gap. (The check stage counts a pair as far apart when it
+    is more than twice as far apart on the surface as in space,
+    :mod:`fabkit.fab.check.clearance`; a pair below the floor ``D / 2`` is not.)
+    A pair that starts below its
+    floor (a vertex the growth schedule has just placed, a gap raised since
+    the last relaxation) gets ``shrink`` times its starting distance as floor
+    instead and is pushed out from there.
+
+    Every point of a face lies within its circumradius of one of its
+    vertices, so two far-apart faces that crossed would bring two vertices
+    within two circumradii: with the faces' circumradius under 0.42 gaps (a
+    gap of at least one edge length, which the embed stage keeps), no
+    iterate crosses itself between far-apart parts, nor does any step pass
+    one sheet through another (:meth:`max_step`).
+
+    Parameters
+    ----------
+    gap : float, hyperbolic units
+    exclusion : float, hyperbolic units
+    weight : float
+        ``w``, in the units of the relative spring energy.
+    pair_distance : PairDistance
+    x0 : (n, 3) float64
+        Positions at the start: they set the floors of pairs already too close.
+    active : (a,) int64 or None
+        Vertices taking part (None: all).
+    width : float
+        The barrier acts within ``width`` times the floor above it.
+    shrink : float
+    """
+
+    name = "repulsion"
+    #: Largest move of a vertex in one step, in gaps (see :meth:`max_step`).
+    MOVE = 0.4
+
+    def __init__(
+        self,
+        gap: float,
+        exclusion: float,
+        weight: float,
+        pair_distance: PairDistance,
+        x0: np.ndarray,
+        active: np.ndarray | None = None,
+        width: float = 0.5,
+        shrink: float = 0.9,
+    ):
+        self.gap = float(gap)
+        self.exclusion = float(exclusion)
+        self.weight = float(weight)
+        self.pair_distance = pair_distance
+        self.active = None if active is None else np.asarray(active, dtype=np.int64)
+        self.width = float(width)
+        self.shrink = float(shrink)
+        self.reach = self.gap * (1.0 + self.width)
+        # A thin skin: with the far pairs at least two gaps apart on the surface, a smooth sheet's own
+        # pairs (about as far apart in space as on it) stay out of the list: it holds the close parts only.
+        self.skin = 0.4 * self.gap
+        self.rebuilds = 0
+        self._n = len(x0)
+        self._anchor: np.ndarray | None = None
+        self._pairs = np.zeros((0, 2), dtype=np.int64)
+        self._floor = np.zeros(0)
+        self._lowered_keys = np.zeros(0, dtype=np.int64)
+        self._lowered = np.zeros(0)
+        self._rebuild(x0)
+        r = self._distances(x0, self._pairs)
+        self.lowered = int(np.count_nonzero(r < self._floor))
+        low = r < self._floor
+        if np.any(low):
+            keys = self._keys(self._pairs[low])
+            order = np.argsort(keys)
+            self._lowered_keys, self._lowered = keys[order], (self.shrink * r[low])[order]
+            self._floor[low] = self.shrink * r[low]
+
+    def _keys(self, pairs: np.ndarray) -> np.ndarray:
+        return pairs[:, 0] * self._n + pairs[:, 1]
+
+    @staticmethod
+    def _distances(x: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        d = x[pairs[:, 0]] - x[pairs[:, 1]]
+        return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    def _rebuild(self, x: np.ndarray) -> None:
+        from scipy.spatial import cKDTree
+
+        idx = np.arange(len(x)) if self.active is None else self.active
+        pairs = cKDTree(x[idx]).query_pairs(self.reach + self.skin, output_type="ndarray")
+        pairs = idx[pairs] if len(pairs) else np.zeros((0, 2), dtype=np.int64)
+        floor = np.zeros(0)
+        if len(pairs):
+            pairs = np.sort(pairs, axis=1)
+            D = self.pair_distance(pairs[:, 0], pairs[:, 1])
+            far = D >= self.exclusion
+            pairs, D = pairs[far], D[far]
+            order = np.lexsort((pairs[:, 1], pairs[:, 0]))  # query_pairs' order depends on the tree: fix the sum's
+            pairs, D = pairs[order], D[order]
+            floor = np.minimum(self.gap, 0.5 * D)
+            if len(self._lowered_keys) and len(pairs):
+                keys = self._keys(pairs)
+                at = np.clip(np.searchsorted(self._lowered_keys, keys), 0, len(self._lowered_keys) - 1)
+                hit = self._lowered_keys[at] == keys
+                floor[hit] = np.minimum(floor[hit], self._lowered[at[hit]])
+        self._pairs, self._floor = pairs, floor
+        self._anchor = x[idx].copy()
+        self.rebuilds += 1
+
+    def _drift(self, x: np.ndarray) -> float:
+        """Largest move of a vertex since the neighbour list was built."""
+        idx = slice(None) if self.active is None else self.active
+        moved = x[idx] - self._anchor
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0)))
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        if self.weight == 0:
+            return 0.0, np.zeros_like(x)
+        if self._drift(x) > 0.5 * self.skin:
+            self._rebuild(x)
+        p, m = self._pairs, self._floor
+        if len(p) == 0:
+            return 0.0, np.zeros_like(x)
+        d = x[p[:, 0]] - x[p[:, 1]]
+        r = np.sqrt(np.einsum("ij,ij->i", d, d))
+        band = self.width * m
+        near = r < m + band
+        if not np.any(near):
+            return 0.0, np.zeros_like(x)
+        if np.any(r[near] <= m[near]):
+            return float("inf"), np.zeros_like(x)
+        p, d, r, m, band = p[near], d[near], r[near], m[near], band[near]
+        s = (r - m) / band
+        log_s = np.log(s)
+        energy = float(-self.weight * np.einsum("i,i->", (s - 1.0) ** 2, log_s))
+        de_dr = -self.weight * (2.0 * (s - 1.0) * log_s + (s - 1.0) ** 2 / s) / band
+        f = (de_dr / r)[:, None] * d
+        n = len(x)
+        return energy, _scatter(n, p[:, 0], f) - _scatter(n, p[:, 1], f)
+
+    def max_step(self, x: np.ndarray, dx: np.ndarray) -> float:
+        """Largest ``t`` such that no far pair reaches its floor on the way from ``x`` to ``x + t dx``.
+
+        The pairs in the neighbour list are tested along the step in closed
+        form. A pair outside it could only reach its floor by a vertex passing
+        through a far-apart sheet; no vertex moves more than ``MOVE`` gaps in a
+        step, so such a pass would end within the gap of a vertex of the face it
+        went through (as long as the faces' circumradius is under 0.42 gaps),
+        and :meth:`value_grad` there, exact at every point it is asked about,
+        answers inf.
+        """
+        idx = slice(None) if self.active is None else self.active
+        speed = float(np.sqrt(np.max(np.einsum("ij,ij->i", dx[idx], dx[idx]), initial=0.0)))
+        if speed == 0:
+            return float("inf")
+        if self._drift(x) > 0.5 * self.skin:
+            self._rebuild(x)
+        t_move = self.MOVE * self.gap / speed
+        p, m = self._pairs, self._floor
+        if len(p) == 0:
+            return t_move
+        p0 = x[p[:, 0]] - x[p[:, 1]]
+        v = dx[p[:, 0]] - dx[p[:, 1]]
+        a = np.einsum("ij,ij->i", v, v)
+        b = np.einsum("ij,ij->i", p0, v)
+        c = np.einsum("ij,ij->i", p0, p0) - m**2
+        disc = b * b - a * c
+        closing = (b < 0) & (disc >= 0) & (a > 0)
+        if not np.any(closing):
+            return t_move
+        t = (-b[closing] - np.sqrt(disc[closing])) / a[closing]
+        return min(t_move, float(np.min(np.maximum(t, 0.0))))

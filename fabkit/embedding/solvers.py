@@ -269,6 +269,7 @@ def lbfgs(
     Y: list[np.ndarray] = []
     gamma = 1.0 / lipschitz_estimate(energy, len(x))
     h0 = spring_laplacian_solver(energy, len(x), free) if precondition else None
+    bounded = any(hasattr(term, "max_step") for term in energy.terms)
     reason = "max_iterations"
     it = 0
     fails = 0
@@ -287,6 +288,10 @@ def lbfgs(
                 slope = dot(g, d)
         biggest = float(np.max(np.abs(d)))
         t = min(1.0, cap / biggest) if biggest > 0 else 1.0
+        if bounded:
+            here, step = x.copy(), np.zeros_like(x)
+            here[free], step[free] = v.reshape(-1, 3), d.reshape(-1, 3)
+            t = min(t, 0.9 * energy.max_step(here, step))
         accepted = False
         for _ in range(30):
             v_new = project(v + t * d)

@@ -26,7 +26,7 @@ from pydantic import Field
 
 from fabkit.schema import SectionModel, derive
 
-VERSION = 6
+VERSION = 7
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
@@ -52,8 +52,11 @@ class Section(SectionModel):
     max_iterations: int = Field(default=100_000, gt=0, description="solver iterations allowed, summed over the schedule")
     time_limit_s: float = Field(default=600.0, gt=0, description="wall-clock limit of the solve, in seconds")
     repulsion: float = Field(default=1.0, ge=0, description="weight of the repulsion between parts far apart on the surface (0: off)")
-    repulsion_kind: Literal["cutoff", "coulomb"] = Field(
-        default="cutoff", description="cutoff: short-range, k-d tree, O(n log n); coulomb: the paper's all-pairs 1/r, O(n^2)"
+    repulsion_kind: Literal["auto", "barrier", "cutoff", "coulomb"] = Field(
+        default="auto",
+        description="barrier: parts far apart on the surface never come closer than the gap (a barrier and collision-free "
+        "steps; needs the default solver); cutoff: a soft short-range penalty; coulomb: the paper's all-pairs 1/r, O(n^2); "
+        "auto: barrier with the default solver, cutoff with gradient_descent and dynamics",
     )
     clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least the wall (thicken.thickness_mm, plus embossed ridges) + this")
     gap_mm: float = Field(

@@ -1,0 +1,75 @@
+"""The barrier repulsion: far-apart parts of the surface never come closer than the gap, whatever presses them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fabkit.embedding.driver import EmbedOptions, embed
+from fabkit.embedding.energy import Energy
+from fabkit.embedding.repulsion import BarrierRepulsion
+from fabkit.embedding.solvers import Stop, lbfgs
+from fabkit.surfaces import disk, generate
+
+from test_embed_closed_forms import _folded_sheet
+
+
+def _far(a, b):
+    """Every pair is far apart on the surface."""
+    return np.full(len(a), 10.0)
+
+
+def _pair(distance: float) -> np.ndarray:
+    return np.array([[0.0, 0.0, 0.0], [distance, 0.0, 0.0]])
+
+
+def test_the_barrier_is_infinite_at_the_floor_and_zero_beyond_its_band():
+    gap = 1.0
+    term = BarrierRepulsion(gap, 0.5, 1.0, _far, _pair(2.0), width=0.5)
+    assert term.value_grad(_pair(1.6))[0] == 0.0  # beyond gap + half a gap
+    e, g = term.value_grad(_pair(1.2))
+    assert 0 < e < np.inf and g[0, 0] > 0 > g[1, 0]  # pushes the two apart
+    assert term.value_grad(_pair(1.0))[0] == np.inf
+    assert term.value_grad(_pair(0.5))[0] == np.inf
+
+
+def test_the_step_stops_where_two_vertices_would_meet_the_floor():
+    """Two vertices 1.5 apart closing at speed 2 reach the floor of 1 at t = 0.25 (closed form)."""
+    term = BarrierRepulsion(1.0, 0.5, 1.0, _far, _pair(1.5))
+    dx = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert term.max_step(_pair(1.5), dx) == pytest.approx(0.25, rel=1e-12)
+    # passing by at a miss distance of 1.2 never reaches the floor: only the move limit of 0.4 gaps holds
+    x = np.array([[0.0, 0.0, 0.0], [3.0, 1.2, 0.0]])
+    assert term.max_step(x, np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])) == pytest.approx(BarrierRepulsion.MOVE, rel=1e-12)
+    # moving apart: only the move limit
+    assert term.max_step(_pair(1.5), -dx) == pytest.approx(BarrierRepulsion.MOVE, rel=1e-12)
+
+
+def test_a_pair_that_starts_too_close_gets_its_own_floor_and_is_pushed_out():
+    x0 = _pair(0.5)
+    term = BarrierRepulsion(1.0, 0.5, 1.0, _far, x0)
+    assert term.lowered == 1
+    e0, _ = term.value_grad(x0)
+    assert np.isfinite(e0) and e0 > 0
+    stop = Stop(np.array([[0, 1]]), np.array([100.0]), 0.0, 0.0, 200)  # a tolerance never met: run the budget
+    res = lbfgs(Energy([term]), x0, np.array([0, 1]), stop)
+    r = float(np.linalg.norm(res.x[1] - res.x[0]))
+    assert r > 0.5 * 1.1, r  # pushed out of the floor of 0.45 it started above
+
+
+def test_a_flap_that_starts_inside_the_gap_ends_outside_it():
+    """A folded flat sheet whose flap lies 0.24 above its base, with a gap of 0.3.
+
+    Every far pair starts below its floor; each relaxation pushes them out
+    from where they were, and the relaxations go on until none starts
+    below, so the embedding ends with the whole gap.
+    """
+    m = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.1))
+    gap = 0.3
+    x0, _ = _folded_sheet(m, height=0.12)
+    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=30)
+    emb = embed(m, EmbedOptions(**opts), start_positions=x0)
+    assert emb.info["repulsion_kind"] == "barrier"
+    assert emb.info["barrier_rounds"] >= 1 and emb.info["barrier_lowered"] == 0
+    assert emb.info["min_clearance"] >= gap, emb.info["min_clearance"]
+    assert emb.info["residual_rms"] <= 1e-3
