@@ -214,3 +214,37 @@ def test_emboss_on_the_outer_face_only_leaves_the_other_flat(flat):
     np.testing.assert_allclose(
         sol.info["volume_mm3"] - plain.info["volume_mm3"], 0.5 * (both.info["volume_mm3"] - plain.info["volume_mm3"]), rtol=1e-3
     )
+
+
+def test_a_tube_of_convex_pieces_does_not_fold_through_itself_where_a_swept_tube_does():
+    """A ridge whose path turns tighter than its section is wide: the swept tube's sides cross each
+    other at the turn, the union of its segments' convex hulls does not; on a straight path the two
+    tubes are the same solid (the section is convex)."""
+    from fabkit.meshops.intersect import intersecting_pairs
+    from fabkit.meshops.sweep import ring, tube, tube_of_hulls
+    from fabkit.fab.thicken.emboss import ridge_profile
+
+    section = ring(*ridge_profile(0.6, 1.2, 0.3))
+
+    def mesh(solid):
+        m = solid.to_mesh()
+        return np.asarray(m.vert_properties)[:, :3].astype(np.float64), np.asarray(m.tri_verts).astype(np.int64)
+
+    straight = np.column_stack([np.linspace(0, 10, 11), np.zeros(11), np.zeros(11)])
+    up = np.tile([0.0, 0.0, 1.0], (11, 1))
+    a, b = tube(straight, up, section), tube_of_hulls(straight, up, section)
+    assert b.volume() == pytest.approx(a.volume(), rel=1e-9)
+
+    # a hairpin: out along x, a turn of radius 0.2 mm (the section is 1.2 mm wide), back
+    t = np.linspace(-np.pi / 2, np.pi / 2, 7)
+    hairpin = np.concatenate([
+        np.column_stack([np.linspace(-5, 0, 6)[:-1], np.full(5, -0.2), np.zeros(5)]),
+        np.column_stack([0.2 * np.cos(t), 0.2 * np.sin(t), np.zeros(7)]),
+        np.column_stack([np.linspace(0, -5, 6)[1:], np.full(5, 0.2), np.zeros(5)]),
+    ])
+    up = np.tile([0.0, 0.0, 1.0], (len(hairpin), 1))
+    swept = tube(hairpin, up, section)
+    assert len(intersecting_pairs(*mesh(swept))) > 0  # what the convex pieces are for
+    hulls = tube_of_hulls(hairpin, up, section)
+    assert hulls.status().name == "NoError" and len(hulls.decompose()) == 1
+    assert len(intersecting_pairs(*mesh(hulls))) == 0

@@ -141,6 +141,37 @@ def _unit_rows(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1), 1e-300)[:, None]
 
 
+def _rings(points, normals, section, scale, closed) -> np.ndarray:
+    """(m, q, 3) float64: the section placed at every point of the polyline (see :func:`tube`)."""
+    X, Y, N, mitre, bend = path_frames(points, normals, closed)
+    P = np.asarray(points, np.float64)
+    m = len(P)
+    k = np.ones(m) if scale is None else np.asarray(scale, np.float64)
+    S = k[:, None, None] * np.asarray(section, np.float64)[None]  # (m, q, 2)
+    offset = S[:, :, 0:1] * Y[:, None, :] + S[:, :, 1:2] * N[:, None, :]
+    along = np.einsum("mqk,mk->mq", offset, bend)  # stretch the offsets along the bend by the mitre
+    offset += ((mitre - 1.0)[:, None] * along)[:, :, None] * bend[:, None, :]
+    return P[:, None, :] + offset
+
+
+def tube_of_hulls(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np.ndarray | None = None, closed: bool = False):
+    """The tube of :func:`tube` as the union of the convex hulls of its consecutive rings.
+
+    Where the polyline turns tighter than the section is wide (a ridge
+    across a sheet bent hard), :func:`tube`'s sides fold through each other;
+    a union of convex pieces cannot cross itself. Same arguments as
+    :func:`tube` (the section is convex, so each piece is the tube between
+    two rings exactly).
+    """
+    import manifold3d
+
+    rings = _rings(points, normals, section, scale, closed)
+    m = len(rings)
+    joins = [(i, (i + 1) % m) for i in range(m if closed else m - 1)]
+    pieces = [manifold3d.Manifold.hull_points(np.concatenate([rings[i], rings[j]])) for i, j in joins]
+    return manifold3d.Manifold.batch_boolean(pieces, manifold3d.OpType.Add)
+
+
 def tube(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np.ndarray | None = None, closed: bool = False):
     """The closed tube of cross-section ``section`` along a polyline, as a ``manifold3d.Manifold``.
 
@@ -159,15 +190,8 @@ def tube(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np
     """
     from fabkit.meshops import manifold as m3
 
-    X, Y, N, mitre, bend = path_frames(points, normals, closed)
-    P = np.asarray(points, np.float64)
-    m, q = len(P), len(section)
-    k = np.ones(m) if scale is None else np.asarray(scale, np.float64)
-    S = k[:, None, None] * np.asarray(section, np.float64)[None]  # (m, q, 2)
-    offset = S[:, :, 0:1] * Y[:, None, :] + S[:, :, 1:2] * N[:, None, :]
-    along = np.einsum("mqk,mk->mq", offset, bend)  # stretch the offsets along the bend by the mitre
-    offset += ((mitre - 1.0)[:, None] * along)[:, :, None] * bend[:, None, :]
-    rings = P[:, None, :] + offset
+    rings = _rings(points, normals, section, scale, closed)
+    m, q = rings.shape[:2]
     V = rings.reshape(-1, 3)
     n_joins = m if closed else m - 1
     k = np.arange(n_joins)[:, None] * q

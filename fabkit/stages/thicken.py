@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.schema import SectionModel
 
-VERSION = 6
+VERSION = 7
 
 
 class Section(SectionModel):

@@ -130,9 +130,10 @@ def ridges_on_shell(sheets, paths: list, *, height_mm: float, width_mm: float, d
         (side, chain index) -> draw number: a tube drawn again (draw > 0) has
         its rings moved along the segments (up to 15 % of a segment) and its
         section scaled (up to 2 %), so that it meets the wall's mesh
-        elsewhere (see :func:`emboss_wall`).
+        elsewhere (see :func:`emboss_wall`); from draw :data:`HULL_DRAW` on it is
+        built of convex pieces, which cannot fold through each other.
     """
-    from fabkit.meshops.sweep import ring, ring_points, tube
+    from fabkit.meshops.sweep import ring, ring_points, tube, tube_of_hulls
     from fabkit.fab.thicken.tile_edges import chains
 
     draws = draws or {}
@@ -149,7 +150,9 @@ def ridges_on_shell(sheets, paths: list, *, height_mm: float, width_mm: float, d
             pts, nrm, scale = ring_points(
                 P[p], N[p], corners=joins, extend_mm=TOL.sweep_extend * width_mm, taper=TOL.sweep_taper, closed=closed, at=0.5 + 0.3 * u
             )
-            parts.append(tube(pts, nrm, section * (1.0 + 0.04 * w), scale, closed=closed))
+            # drawn again more than once: the tube itself folds through itself, so build it of convex pieces
+            make = tube_of_hulls if draws.get((side, i), 0) >= HULL_DRAW else tube
+            parts.append(make(pts, nrm, section * (1.0 + 0.04 * w), scale, closed=closed))
             keys.append((side, i))
             boxes.append(np.stack([pts.min(axis=0) - margin, pts.max(axis=0) + margin]))
             length += float(np.linalg.norm(np.diff(P[np.r_[p, p[:1]] if closed else p], axis=0), axis=1).sum())
@@ -165,6 +168,9 @@ def ridges_on_shell(sheets, paths: list, *, height_mm: float, width_mm: float, d
 
 #: Unions tried, each drawing again the tubes next to the slivers the last one left.
 ATTEMPTS = 4
+
+#: From this draw on, a tube is the union of its segments' convex hulls (:func:`fabkit.meshops.sweep.tube_of_hulls`).
+HULL_DRAW = 2
 
 
 def sliver_points(vertices: np.ndarray, faces: np.ndarray, tol_mm: float) -> np.ndarray:
