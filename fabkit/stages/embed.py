@@ -6,7 +6,9 @@ gravity, pins and a floor. The default solver grows the surface ring by ring
 from its centre (or inner boundary) with L-BFGS relaxations; the paper's
 ``gradient_descent`` and ``dynamics`` are kept as choices. The repulsion keeps
 parts of the surface far apart on it at least ``gap_mm_effective`` apart in
-the print: ``max(gap_mm, wall + clearance_mm)``, the wall being
+the print, with the default solver at every step of the solve (a barrier and
+collision-free steps: :class:`fabkit.embedding.repulsion.BarrierRepulsion`),
+with the fixed-step solvers as a soft penalty: ``max(gap_mm, wall + clearance_mm)``, the wall being
 ``thicken.thickness_mm`` plus the embossed ridges on each face that has
 them (``thicken.strut_mm`` in mode lattice).
 
@@ -47,7 +49,12 @@ class Section(SectionModel):
         default=1e-3, ge=0, description="weight of the dihedral bending energy sum(1 - cos angle) over interior edges (relative spring-energy units)"
     )
     shear: float = Field(default=1.0, ge=0, description="stiffness of quad diagonal springs relative to the edge springs (dimensionless)")
-    seed: int = Field(default=0, description="seed of the start's noise: the same seed gives the same embedding bit for bit")
+    seed: int = Field(
+        default=0,
+        description="seed of the start's noise: the same seed gives the same embedding bit for bit; "
+        "every seed should print (with the barrier repulsion, parts far apart on the surface keep the gap): a seed whose "
+        "embedding crosses itself or fails the wall's clearance is a bug, please report it with the recipe",
+    )
     tolerance: Tolerance = Field(default_factory=Tolerance, description="stop tolerances on the relative edge-length error")
     max_iterations: int = Field(default=100_000, gt=0, description="solver iterations allowed, summed over the schedule")
     time_limit_s: float = Field(default=600.0, gt=0, description="wall-clock limit of the solve, in seconds")
