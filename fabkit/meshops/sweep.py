@@ -163,13 +163,12 @@ def tube_of_hulls(points: np.ndarray, normals: np.ndarray, section: np.ndarray, 
     :func:`tube` (the section is convex, so each piece is the tube between
     two rings exactly).
     """
-    import manifold3d
+    from fabkit.meshops import manifold as m3
 
     rings = _rings(points, normals, section, scale, closed)
     m = len(rings)
     joins = [(i, (i + 1) % m) for i in range(m if closed else m - 1)]
-    pieces = [manifold3d.Manifold.hull_points(np.concatenate([rings[i], rings[j]])) for i, j in joins]
-    return manifold3d.Manifold.batch_boolean(pieces, manifold3d.OpType.Add)
+    return m3.union([m3.hull(np.concatenate([rings[i], rings[j]])) for i, j in joins])
 
 
 def tube(points: np.ndarray, normals: np.ndarray, section: np.ndarray, scale: np.ndarray | None = None, closed: bool = False):
