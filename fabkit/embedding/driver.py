@@ -23,10 +23,10 @@ from fabkit.mesh import BEND, EDGE, SHEAR, Embedding, IntrinsicMesh
 #: Solver names of the embed section and the minimiser each uses.
 SOLVER_OF = {"default": "lbfgs", "lbfgs": "lbfgs", "gradient_descent": "gradient_descent", "dynamics": "dynamics"}
 
-#: Far pairs for the barrier, as for the soft repulsion: at least this many gaps apart on the surface.
-#: (A crease the surface is folded along, such as the printable walls' start, keeps its two leaves
-#: closer than that near its fold.)
-BARRIER_EXCLUSION_GAPS = 3.0
+#: Far pairs, for every repulsion and the reported clearance: at least this many gaps apart on the
+#: surface. (A crease the surface is folded along, such as the printable walls' start, keeps its two
+#: leaves closer than that near its fold.)
+EXCLUSION_GAPS = 3.0
 
 #: Relaxations of the whole surface after the last, while pairs still start one below their floor.
 BARRIER_ROUNDS = 6
@@ -327,10 +327,10 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         g = rep["gap"]
         active = np.nonzero(placed)[0]
         if kind == "barrier":
-            term = BarrierRepulsion(g, BARRIER_EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active)
+            term = BarrierRepulsion(g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active)
             state_rep["lowered"] = term.lowered
             return term
-        return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, 3.0 * g, options.repulsion, pair_distance, active=active)
+        return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, active=active)
 
     extra_terms: list = []
     if options.gravity:
@@ -492,7 +492,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         results.append(relax(x, np.ones(n, bool), np.nonzero(movable)[0], settle=settle))
 
     final = results[-1]
-    emb = _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], 3.0 * rep["gap"], pair_distance, schedule, start)
+    emb = _finish(mesh, x, final, budget["used"], t0, options, rep["gap"], EXCLUSION_GAPS * rep["gap"], pair_distance, schedule, start)
     emb.info["hinge_final"] = 0.0 if hinge is None else float(hinge.weight)
     emb.info["repulsion_kind"] = kind
     emb.info["barrier_rounds"] = rounds

@@ -24,6 +24,28 @@ from fabkit.embedding.energy import _scatter, dot
 PairDistance = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
+def far_pairs_within(x: np.ndarray, active: np.ndarray | None, radius: float, exclusion: float, pair_distance: PairDistance) -> np.ndarray:
+    """(p, 2) int64, i < j, sorted: the ``active`` vertex pairs (None: all) closer than ``radius``
+    in space and at least ``exclusion`` apart on the surface (a neighbour list's pairs)."""
+    from scipy.spatial import cKDTree
+
+    idx = np.arange(len(x)) if active is None else active
+    pairs = cKDTree(x[idx]).query_pairs(radius, output_type="ndarray")
+    if not len(pairs):
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = idx[pairs]
+    pairs = pairs[pair_distance(pairs[:, 0], pairs[:, 1]) >= exclusion]
+    # query_pairs' order depends on the tree only; sort for a fixed summation order.
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
+
+
+def largest_move(x: np.ndarray, anchor: np.ndarray, active: np.ndarray | None) -> float:
+    """Largest distance an ``active`` vertex (None: all) has moved from ``anchor`` (their positions then)."""
+    idx = slice(None) if active is None else active
+    moved = x[idx] - anchor
+    return float(np.sqrt(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0)))
+
+
 class CutoffRepulsion:
     """Short-range repulsion with a KD-tree neighbour list.
 
@@ -65,28 +87,12 @@ class CutoffRepulsion:
         self.rebuilds = 0
 
     def _rebuild(self, x: np.ndarray) -> None:
-        from scipy.spatial import cKDTree
-
-        idx = np.arange(len(x)) if self.active is None else self.active
-        tree = cKDTree(x[idx])
-        pairs = tree.query_pairs(self.cutoff + self.skin, output_type="ndarray")
-        pairs = idx[pairs] if len(pairs) else np.zeros((0, 2), dtype=np.int64)
-        if len(pairs):
-            far = self.pair_distance(pairs[:, 0], pairs[:, 1]) >= self.exclusion
-            pairs = pairs[far]
-        # query_pairs' order depends on the tree only; sort for a fixed summation order.
-        if len(pairs):
-            pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-        self._pairs = pairs
-        self._anchor = x[idx].copy()
+        self._pairs = far_pairs_within(x, self.active, self.cutoff + self.skin, self.exclusion, self.pair_distance)
+        self._anchor = x[slice(None) if self.active is None else self.active].copy()
         self.rebuilds += 1
 
     def _stale(self, x: np.ndarray) -> bool:
-        if self._anchor is None:
-            return True
-        idx = slice(None) if self.active is None else self.active
-        moved = x[idx] - self._anchor
-        return float(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0)) > (self.skin / 2) ** 2
+        return self._anchor is None or largest_move(x, self._anchor, self.active) > self.skin / 2
 
     def pairs(self, x: np.ndarray) -> np.ndarray:
         """(p, 2) int64: far pairs closer than ``cutoff`` at positions ``x``."""
@@ -177,15 +183,13 @@ class BarrierRepulsion:
     floor along the step (point-point continuous collision detection, in
     closed form). Every iterate therefore keeps every far pair above its floor.
 
-    A pair counts when its intrinsic distance ``D`` is at least ``exclusion``,
-    and its floor is ``min(gap, D / 2)``: with ``exclusion`` at least two
-    gaps, simply the gap. (The check stage counts a pair as far apart when it
-    is more than twice as far apart on the surface as in space,
-    :mod:`fabkit.fab.check.clearance`; a pair below the floor ``D / 2`` is not.)
-    A pair that starts below its
-    floor (a vertex the growth schedule has just placed, a gap raised since
-    the last relaxation) gets ``shrink`` times its starting distance as floor
-    instead and is pushed out from there.
+    A pair counts when its intrinsic distance is at least ``exclusion``, and
+    its floor is the gap. (With ``exclusion`` at least two gaps, a pair at its
+    floor is then also far apart by the check stage's rule, twice as far
+    apart on the surface as in space: :mod:`fabkit.fab.check.clearance`.) A
+    pair that starts below its floor (a vertex the growth schedule has just
+    placed, a gap raised since the last relaxation) gets ``shrink`` times its
+    starting distance as floor instead and is pushed out from there.
 
     Every point of a face lies within its circumradius of one of its
     vertices, so two far-apart faces that crossed would bring two vertices
@@ -238,16 +242,16 @@ class BarrierRepulsion:
         self.skin = 0.4 * self.gap
         self.rebuilds = 0
         self._n = len(x0)
-        self._anchor: np.ndarray | None = None
+        self._anchor = np.zeros((0, 3))  # set by the first rebuild, below
         self._pairs = np.zeros((0, 2), dtype=np.int64)
         self._floor = np.zeros(0)
         self._lowered_keys = np.zeros(0, dtype=np.int64)
         self._lowered = np.zeros(0)
         self._rebuild(x0)
         r = self._distances(x0, self._pairs)
-        self.lowered = int(np.count_nonzero(r < self._floor))
         low = r < self._floor
-        if np.any(low):
+        self.lowered = int(np.count_nonzero(low))
+        if self.lowered:
             keys = self._keys(self._pairs[low])
             order = np.argsort(keys)
             self._lowered_keys, self._lowered = keys[order], (self.shrink * r[low])[order]
@@ -262,34 +266,20 @@ class BarrierRepulsion:
         return np.sqrt(np.einsum("ij,ij->i", d, d))
 
     def _rebuild(self, x: np.ndarray) -> None:
-        from scipy.spatial import cKDTree
-
-        idx = np.arange(len(x)) if self.active is None else self.active
-        pairs = cKDTree(x[idx]).query_pairs(self.reach + self.skin, output_type="ndarray")
-        pairs = idx[pairs] if len(pairs) else np.zeros((0, 2), dtype=np.int64)
-        floor = np.zeros(0)
-        if len(pairs):
-            pairs = np.sort(pairs, axis=1)
-            D = self.pair_distance(pairs[:, 0], pairs[:, 1])
-            far = D >= self.exclusion
-            pairs, D = pairs[far], D[far]
-            order = np.lexsort((pairs[:, 1], pairs[:, 0]))  # query_pairs' order depends on the tree: fix the sum's
-            pairs, D = pairs[order], D[order]
-            floor = np.minimum(self.gap, 0.5 * D)
-            if len(self._lowered_keys) and len(pairs):
-                keys = self._keys(pairs)
-                at = np.clip(np.searchsorted(self._lowered_keys, keys), 0, len(self._lowered_keys) - 1)
-                hit = self._lowered_keys[at] == keys
-                floor[hit] = np.minimum(floor[hit], self._lowered[at[hit]])
+        pairs = far_pairs_within(x, self.active, self.reach + self.skin, self.exclusion, self.pair_distance)
+        floor = np.full(len(pairs), self.gap)
+        if len(self._lowered_keys) and len(pairs):
+            keys = self._keys(pairs)
+            at = np.clip(np.searchsorted(self._lowered_keys, keys), 0, len(self._lowered_keys) - 1)
+            hit = self._lowered_keys[at] == keys
+            floor[hit] = np.minimum(floor[hit], self._lowered[at[hit]])
         self._pairs, self._floor = pairs, floor
-        self._anchor = x[idx].copy()
+        self._anchor = x[slice(None) if self.active is None else self.active].copy()
         self.rebuilds += 1
 
     def _drift(self, x: np.ndarray) -> float:
         """Largest move of a vertex since the neighbour list was built."""
-        idx = slice(None) if self.active is None else self.active
-        moved = x[idx] - self._anchor
-        return float(np.sqrt(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0)))
+        return largest_move(x, self._anchor, self.active)
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         if self.weight == 0:
