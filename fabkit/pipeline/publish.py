@@ -72,7 +72,12 @@ def publish(
     # up to date, and nobody replacing it: a build publishing this print right now (another variant)
     # is waited for, and what it leaves is checked again under the lock
     if why is None and not printfolder.has_leftovers(prints, name) and not printfolder.is_busy(prints, name):
-        return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
+        if verified is not None:
+            # said before the stages ran: a build that has replaced the folder since, and let go of its
+            # lock before the look above, is only seen by looking again
+            why, report = printfolder.verify(folder, keys, read="report.json")
+        if why is None:
+            return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
     with printfolder.locked(prints, name):
         notes.extend(printfolder.recover(prints, name))
         why, report = printfolder.verify(folder, keys, read="report.json")
