@@ -7,8 +7,10 @@ Times, on the same mesh:
 
 * fabkit's default embedding (growth schedule, L-BFGS, bending springs,
   hinge, repulsion);
-* scipy's L-BFGS-B on the plain spring energy (edge springs only) from the
-  scaled Poincaré start 2 P + noise;
+* scipy's L-BFGS-B on the edge springs from the scaled Poincaré start
+  2 P + noise, twice: each spring weighted by 1 / l^2 (its relative error
+  squared, the energy fabkit's springs use) and plain (``k = 1``: the
+  absolute error squared);
 * the paper's fixed-step gradient descent on springs with bending springs
   (weight 0.01) from the same start;
 
@@ -88,12 +90,13 @@ class Watch:
         return False
 
 
-def run_lbfgsb(mesh, cap_s: float, seed: int):
+def run_lbfgsb(mesh, cap_s: float, seed: int, relative: bool = True):
     from scipy.optimize import minimize
 
     x0 = poincare(mesh, np.random.default_rng(seed))
     e = mesh.spring_kind == EDGE
-    energy = Energy([Springs(mesh.springs[e, 0], mesh.springs[e, 1], mesh.rest[e], 1.0 / mesh.rest[e] ** 2)])
+    k = 1.0 / mesh.rest[e] ** 2 if relative else np.ones(int(e.sum()))
+    energy = Energy([Springs(mesh.springs[e, 0], mesh.springs[e, 1], mesh.rest[e], k)])
     t0 = time.monotonic()
     watch = Watch(mesh, t0)
     state = {"it": 0}
@@ -156,7 +159,12 @@ def main() -> None:
     rows = [("fabkit default", t_fab if fab["rms"] <= RMS and fab["max"] <= MAX else None, t_fab if good else None, emb.info["iterations"], fab, t_fab)]
 
     cap = args.cap * t_fab
-    for name, fn in (("scipy L-BFGS-B, springs", run_lbfgsb), ("gradient descent (paper)", run_gradient_descent)):
+    peers = (
+        ("scipy L-BFGS-B, springs", run_lbfgsb),
+        ("L-BFGS-B, plain springs", lambda mesh, cap, seed: run_lbfgsb(mesh, cap, seed, relative=False)),
+        ("gradient descent (paper)", run_gradient_descent),
+    )
+    for name, fn in peers:
         w, x, it, spent = fn(mesh, cap, args.seed)
         rows.append((name, w.t_rms, w.t_good, it, w.figures(x, True), spent))
 

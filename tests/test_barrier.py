@@ -38,11 +38,20 @@ def test_the_step_stops_where_two_vertices_would_meet_the_floor():
     term = BarrierRepulsion(1.0, 0.5, 1.0, _far, _pair(1.5))
     dx = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     assert term.max_step(_pair(1.5), dx) == pytest.approx(0.25, rel=1e-12)
-    # passing by at a miss distance of 1.2 never reaches the floor: only the move limit of 0.4 gaps holds
+    # passing by at a miss distance of 1.2 never reaches the floor, nor does moving apart: no bound
     x = np.array([[0.0, 0.0, 0.0], [3.0, 1.2, 0.0]])
-    assert term.max_step(x, np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])) == pytest.approx(BarrierRepulsion.MOVE, rel=1e-12)
-    # moving apart: only the move limit
-    assert term.max_step(_pair(1.5), -dx) == pytest.approx(BarrierRepulsion.MOVE, rel=1e-12)
+    assert term.max_step(x, np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]), 3.0) == np.inf
+    assert term.max_step(_pair(1.5), -dx, 3.0) == np.inf
+
+
+def test_a_long_step_is_walked_in_pieces_and_stops_at_a_pair_first_listed_far_along_it():
+    """Two vertices 5 gaps apart closing at speed 2: far outside the neighbour list at the start (1.9 gaps),
+    they meet the floor of 1 at t = 2, which the walk (pieces of 0.4 gaps' move) finds exactly."""
+    term = BarrierRepulsion(1.0, 0.5, 1.0, _far, _pair(5.0))
+    assert len(term._pairs) == 0
+    dx = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert term.max_step(_pair(5.0), dx, 3.0) == pytest.approx(2.0, rel=1e-12)
+    assert term.max_step(_pair(5.0), dx, 1.5) == np.inf  # not within the step asked about
 
 
 def test_a_pair_that_starts_too_close_gets_its_own_floor_and_is_pushed_out():

@@ -228,8 +228,9 @@ def test_printable_walls_cut_the_area_a_printer_cannot_hold():
 
     plain_best, grown = [], []
     for seed in (0, 1, 2):
-        plain = embed(mesh, EmbedOptions(seed=seed))
-        printable = embed(mesh, EmbedOptions(seed=seed, steep=0.03, steep_deg=35.0))
+        # the soft repulsion, as recipes/disk-r3-coral.yaml has it (with the barrier the walls fold tighter than the wall)
+        plain = embed(mesh, EmbedOptions(seed=seed, repulsion_kind="cutoff"))
+        printable = embed(mesh, EmbedOptions(seed=seed, steep=0.03, steep_deg=35.0, repulsion_kind="cutoff"))
         assert printable.info["residual_rms"] <= 1e-3 and printable.info["residual_max"] <= 2e-2
         assert printable.positions[:, 2].min() >= -1e-9  # the floor is at z = 0
         # the plain embedding in its best pose of a dozen turned about x and y; the printable one as grown

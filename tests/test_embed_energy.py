@@ -138,7 +138,7 @@ def _pendulum():
     return energy, x0
 
 
-@pytest.mark.parametrize("precondition", [False, True])
+@pytest.mark.parametrize("precondition", ["none", "laplacian", "hessian"])
 def test_settling_hangs_the_pendulum_where_the_residual_alone_stops_at_once(precondition):
     """Closed form: the bob hangs straight down, the spring stretched by weight / stiffness = 0.005.
 
@@ -175,6 +175,94 @@ def test_spring_laplacian_solver_inverts_the_stiffness_laplacian(mesh):
     q = np.random.default_rng(1).normal(size=(n - 1, 3))
     z = spring_laplacian_solver(energy, n, free)(q.ravel()).reshape(-1, 3)
     np.testing.assert_allclose(L @ z, q, rtol=1e-8, atol=1e-8)
+
+
+def _dense(blocks, n):
+    H = np.zeros((3 * n, 3 * n))
+    for r, c, b in blocks:
+        for i, j, blk in zip(r, c, b):
+            H[3 * i : 3 * i + 3, 3 * j : 3 * j + 3] += blk
+    return H
+
+
+def _fd_hessian(term, x, h=1e-6):
+    n = len(x)
+    H = np.zeros((3 * n, 3 * n))
+    for k in range(3 * n):
+        d = np.zeros(3 * n)
+        d[k] = h
+        H[:, k] = (term.value_grad((x.ravel() + d).reshape(n, 3))[1] - term.value_grad((x.ravel() - d).reshape(n, 3))[1]).ravel() / (2 * h)
+    return H
+
+
+def test_hessian_blocks_match_finite_differences_where_nothing_is_projected_away():
+    """Stretched springs, a floor below which a vertex sits, a barrier pair inside its band: their Hessians are convex
+    there, so the projected blocks are the exact Hessian."""
+    from fabkit.embedding.energy import Floor
+    from fabkit.embedding.repulsion import BarrierRepulsion
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(5, 3))
+    i, j = np.array([0, 1, 2, 3]), np.array([1, 2, 3, 4])
+    d = np.linalg.norm(x[i] - x[j], axis=1)
+    springs = Springs(i, j, 0.8 * d, rng.uniform(1, 2, 4))  # every spring stretched
+    floor = Floor(float(np.sort(x[:, 2])[:2].mean()), weight=3.0)  # the lowest vertex below it, the others above
+    for term in (springs, floor):
+        np.testing.assert_allclose(_dense([term.hessian_blocks(x)], 5), _fd_hessian(term, x), atol=1e-5)
+    pair = np.array([[0.0, 0.0, 0.0], [1.2, 0.1, 0.0]])
+    barrier = BarrierRepulsion(1.0, 0.5, 1.0, lambda a, b: np.full(len(a), 10.0), pair)
+    H = _dense([barrier.hessian_blocks(pair)], 2)
+    u = pair[1] - pair[0]
+    u /= np.linalg.norm(u)
+    both = np.concatenate([-u, u])
+    # along the pair the blocks hold the barrier's whole second derivative; across it, nothing (its part there pushes apart)
+    assert both @ H @ both == pytest.approx(both @ _fd_hessian(barrier, pair) @ both, rel=1e-5)
+    assert both @ H @ both > 0
+
+
+def test_compressed_springs_lose_their_negative_transverse_part():
+    x = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0]])
+    s = Springs(np.array([0]), np.array([1]), np.array([1.0]), np.array([2.0]))
+    H = _dense([s.hessian_blocks(x)], 2)
+    assert np.linalg.eigvalsh(H).min() >= -1e-12  # the exact Hessian has -2 (1/0.5 - 1) across the spring
+    np.testing.assert_allclose(H[0, 0], 2.0)  # along it: the stiffness
+    np.testing.assert_allclose(H[1, 1], 0.0)
+
+
+def test_hinge_blocks_are_the_gauss_newton_hessian_of_the_normals():
+    from fabkit.embedding.energy import Hinge, _unit_normals
+    from fabkit.embedding.quality import interior_edges
+
+    x = np.random.default_rng(1).normal(size=(4, 3))
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    fa, fb = interior_edges(faces)
+    hinge = Hinge(faces, fa, fb, 0.7, eps=0.01)
+
+    def residual(v):
+        n = _unit_normals(v.reshape(4, 3), faces, 0.01)[3]
+        return (n[fa] - n[fb]).ravel()
+
+    J = np.zeros((3, 12))
+    for k in range(12):
+        d = np.zeros(12)
+        d[k] = 1e-6
+        J[:, k] = (residual(x.ravel() + d) - residual(x.ravel() - d)) / 2e-6
+    np.testing.assert_allclose(_dense([hinge.hessian_blocks(x)], 4), 0.7 * J.T @ J, atol=1e-7)
+
+
+def test_hessian_solver_inverts_the_blocks_on_the_free_vertices(mesh):
+    from fabkit.embedding.solvers import hessian_solver
+
+    n = mesh.n_vertices
+    x = np.random.default_rng(2).normal(size=(n, 3))
+    energy = Energy([Springs(mesh.springs[:, 0], mesh.springs[:, 1], mesh.rest, 1.0 / mesh.rest**2), Gravity(np.ones(n))])
+    free = np.arange(1, n)
+    H = _dense(energy.hessian_blocks(x), n)
+    keep = (3 * free[:, None] + np.arange(3)).ravel()
+    H = H[np.ix_(keep, keep)]
+    H += 1e-6 * np.mean(np.diag(H)) * np.eye(len(keep))
+    q = np.random.default_rng(1).normal(size=len(keep))
+    np.testing.assert_allclose(H @ hessian_solver(energy, x, free)(q), q, rtol=1e-7, atol=1e-7)
 
 
 @pytest.mark.parametrize("tilt_deg, expected", [(0.0, 1.0), (30.0, None), (50.0, 0.0), (90.0, 0.0)])

@@ -419,8 +419,9 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         stop = Stop(edges[emask], edge_rest[emask], tighter * options.rms, tighter * options.max, max(cap, 0), deadline)
         if settle:
             stop.settle, stop.settle_rtol, stop.settle_window = True, float(options.settle_rtol), int(options.settle_window)
-        # settling: the Laplacian-preconditioned L-BFGS swings the whole sheet where plain L-BFGS creeps
-        extra = {"precondition": True} if settle and SOLVER_OF[options.solver] == "lbfgs" else {}
+        # settling: L-BFGS from the projected Hessian bends and swings the whole sheet where plain L-BFGS
+        # creeps (and where the Laplacian, which resists bending as much as stretching, takes ten times the steps)
+        extra = {"precondition": "hessian"} if settle and SOLVER_OF[options.solver] == "lbfgs" else {}
         res = minimise(Energy(terms), x, free, stop, floor_z=options.floor, report=report, **extra)
         budget["left"] -= res.iterations
         budget["used"] += res.iterations

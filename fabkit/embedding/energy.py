@@ -40,6 +40,24 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Hessian blocks of a term: (rows, cols, blocks), vertex indices (k,) int64 each and (k, 3, 3) float64,
+#: the 3x3 block of second derivatives between vertex rows[q] and vertex cols[q] (repeated pairs add up).
+Blocks = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def pair_blocks(i: np.ndarray, j: np.ndarray, b: np.ndarray) -> Blocks:
+    """The Hessian blocks of energies of ``d = x_i - x_j`` whose Hessian in ``d`` is ``b`` (k, 3, 3)."""
+    return np.concatenate([i, j, i, j]), np.concatenate([i, j, j, i]), np.concatenate([b, b, -b, -b])
+
+
+def radial_blocks(d: np.ndarray, r: np.ndarray, radial: np.ndarray, transverse: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) ``radial u u^T + transverse (I - u u^T)``, ``u = d / r``: the Hessian in ``d`` of a function of ``r = |d|``
+    (``radial`` its second derivative, ``transverse`` its first over ``r``)."""
+    u = d / np.maximum(r, 1e-300)[:, None]
+    uu = u[:, :, None] * u[:, None, :]
+    return (radial - transverse)[:, None, None] * uu + transverse[:, None, None] * np.eye(3)[None]
+
+
 def _scatter(n: int, idx: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Sum rows of ``f`` (k, 3) into an (n, 3) array at rows ``idx`` (deterministic)."""
     out = np.empty((n, 3))
@@ -80,6 +98,17 @@ class Springs:
         f = coef[:, None] * d
         n = len(x)
         return energy, _scatter(n, self.i, f) - _scatter(n, self.j, f)
+
+    def hessian_blocks(self, x: np.ndarray) -> Blocks:
+        """The Hessian, each spring's block projected to be positive semi-definite.
+
+        A spring's Hessian in ``d = x_i - x_j`` is ``k (u u^T + (1 - l/r)(I - u u^T))``;
+        a compressed spring (``r < l``) has a negative transverse part, which is dropped.
+        """
+        d = x[self.i] - x[self.j]
+        r = np.sqrt(np.einsum("ij,ij->i", d, d))
+        transverse = self.stiffness * np.maximum(1.0 - self.rest / np.maximum(r, 1e-300), 0.0)
+        return pair_blocks(self.i, self.j, radial_blocks(d, r, self.stiffness, transverse))
 
     def subset(self, mask: np.ndarray) -> "Springs":
         """The springs where ``mask`` (k,) bool is true."""
@@ -125,6 +154,12 @@ class Floor:
         g[:, 2] = -self.weight * depth
         return 0.5 * self.weight * dot(depth, depth), g
 
+    def hessian_blocks(self, x: np.ndarray) -> Blocks:
+        below = np.nonzero(x[:, 2] < self.z0)[0]
+        b = np.zeros((len(below), 3, 3))
+        b[:, 2, 2] = self.weight
+        return below, below, b
+
 
 class Energy:
     """A sum of terms, each with ``value_grad(x) -> (float, (n, 3) array)``."""
@@ -149,10 +184,16 @@ class Energy:
         self.magnitude = magnitude
         return total, grad
 
-    def max_step(self, x: np.ndarray, dx: np.ndarray) -> float:
-        """Largest ``t`` for which the step from ``x`` to ``x + t dx`` is allowed: the least bound of the
-        terms that set one (a barrier's collision-free step, :class:`fabkit.embedding.repulsion.BarrierRepulsion`), else inf."""
-        return min((term.max_step(x, dx) for term in self.terms if hasattr(term, "max_step")), default=float("inf"))
+    def max_step(self, x: np.ndarray, dx: np.ndarray, t_max: float = 1.0) -> float:
+        """Largest ``t`` up to ``t_max`` for which the step from ``x`` to ``x + t dx`` is allowed: the least bound of
+        the terms that set one (a barrier's collision-free step, :class:`fabkit.embedding.repulsion.BarrierRepulsion`),
+        else inf."""
+        return min((term.max_step(x, dx, t_max) for term in self.terms if hasattr(term, "max_step")), default=float("inf"))
+
+    def hessian_blocks(self, x: np.ndarray) -> list[Blocks]:
+        """The blocks of the terms that give them (springs, floor, barrier), each positive semi-definite:
+        the Hessian of those terms, a preconditioner for the others (see :func:`fabkit.embedding.solvers.hessian_solver`)."""
+        return [term.hessian_blocks(x) for term in self.terms if hasattr(term, "hessian_blocks")]
 
     def parts(self, x: np.ndarray) -> dict[str, float]:
         """Energy of each term by name (for reports)."""
@@ -198,6 +239,15 @@ def vertex_areas(n: int, faces: np.ndarray, rest_edge_of_face: np.ndarray, curva
     out = np.zeros(n)
     for k in range(3):
         out += np.bincount(faces[:, k], weights=area / 3.0, minlength=n)
+    return out
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) matrices ``[a]x`` with ``[a]x b = a x b``."""
+    out = np.zeros((len(a), 3, 3))
+    out[:, 0, 1], out[:, 0, 2] = -a[:, 2], a[:, 1]
+    out[:, 1, 0], out[:, 1, 2] = a[:, 2], -a[:, 0]
+    out[:, 2, 0], out[:, 2, 1] = -a[:, 1], a[:, 0]
     return out
 
 
@@ -264,6 +314,34 @@ class Hinge:
         n = len(x)
         grad = _scatter(n, f[:, 0], ga) + _scatter(n, f[:, 1], gb) + _scatter(n, f[:, 2], gc)
         return energy, grad
+
+    def hessian_blocks(self, x: np.ndarray) -> Blocks:
+        """The Gauss-Newton Hessian ``w J^T J`` of the residuals ``n_a - n_b`` (positive semi-definite).
+
+        A bent sheet's only quadratic stiffness is here: a bending spring's
+        length changes to second order in the fold, so its energy is quartic.
+        """
+        f = self.faces
+        u, v, norm, nrm = _unit_normals(x, f, self.eps)
+        # dn/dN = (I - n n^T) / s; dN = -[v]x du + [u]x dv with du = db - da, dv = dc - da
+        proj = (np.eye(3)[None] - nrm[:, :, None] * nrm[:, None, :]) / norm[:, None, None]
+        jb = -proj @ _skew(v)
+        jc = proj @ _skew(u)
+        jac = np.stack([-(jb + jc), jb, jc], axis=1)  # (m, 3 corners, 3, 3): dn_f / dx_corner
+        m = len(f)
+        count = np.bincount(self.fa, minlength=m) + np.bincount(self.fb, minlength=m)
+        rows, cols, blocks = [], [], []
+        for p in range(3):
+            for q in range(3):
+                # sum over a face's hinges of w J_p^T J_q: the face's own blocks, once per hinge it is in
+                rows.append(f[:, p])
+                cols.append(f[:, q])
+                blocks.append((self.weight * count)[:, None, None] * np.einsum("mki,mkj->mij", jac[:, p], jac[:, q]))
+                cross_pq = -self.weight * np.einsum("eki,ekj->eij", jac[self.fa, p], jac[self.fb, q])
+                rows += [f[self.fa, p], f[self.fb, q]]
+                cols += [f[self.fb, q], f[self.fa, p]]
+                blocks += [cross_pq, cross_pq.transpose(0, 2, 1)]
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(blocks)
 
     def subset(self, keep: np.ndarray) -> "Hinge":
         """The hinges where ``keep`` (e,) bool is true, on only the faces they use."""

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from fabkit.embedding.energy import _scatter, dot
+from fabkit.embedding.energy import Blocks, _scatter, dot, pair_blocks, radial_blocks
 
 #: (a, b) -> intrinsic distance of vertex pairs, (k,) int64 each -> (k,) float64
 PairDistance = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -306,35 +306,69 @@ class BarrierRepulsion:
         n = len(x)
         return energy, _scatter(n, p[:, 0], f) - _scatter(n, p[:, 1], f)
 
-    def max_step(self, x: np.ndarray, dx: np.ndarray) -> float:
-        """Largest ``t`` such that no far pair reaches its floor on the way from ``x`` to ``x + t dx``.
+    def hessian_blocks(self, x: np.ndarray) -> Blocks:
+        """The Hessian's convex part: the barrier's second derivative along each pair (its transverse part,
+        ``b'(r) / r``, is negative: the barrier pushes apart)."""
+        if self._drift(x) > 0.5 * self.skin:
+            self._rebuild(x)
+        p, m = self._pairs, self._floor
+        d = x[p[:, 0]] - x[p[:, 1]]
+        r = np.sqrt(np.einsum("ij,ij->i", d, d))
+        band = self.width * m
+        near = (r < m + band) & (r > m)
+        p, d, r, band = p[near], d[near], r[near], band[near]
+        s = (r - m[near]) / band
+        d2e = -self.weight * (2.0 * np.log(s) + 4.0 * (s - 1.0) / s - (s - 1.0) ** 2 / s**2) / band**2
+        return pair_blocks(p[:, 0], p[:, 1], radial_blocks(d, r, np.maximum(d2e, 0.0), np.zeros(len(r))))
 
-        The pairs in the neighbour list are tested along the step in closed
-        form. A pair outside it could only reach its floor by a vertex passing
-        through a far-apart sheet; no vertex moves more than ``MOVE`` gaps in a
-        step, so such a pass would end within the gap of a vertex of the face it
-        went through (as long as the faces' circumradius is under 0.42 gaps),
-        and :meth:`value_grad` there, exact at every point it is asked about,
-        answers inf.
+    def max_step(self, x: np.ndarray, dx: np.ndarray, t_max: float = 1.0) -> float:
+        """Largest ``t`` up to ``t_max`` such that no far pair reaches its floor on the way from ``x`` to ``x + t dx``.
+
+        The step is walked in pieces along which no vertex moves more than
+        ``MOVE`` gaps. In each, the pairs of a neighbour list built at its
+        start are tested in closed form. A pair outside the list could only
+        reach its floor by a vertex passing through a far-apart sheet; within
+        a piece that short, such a pass would end within the gap of a vertex of
+        the face it went through (as long as the faces' circumradius is under
+        0.42 gaps), which the next piece's start (or :meth:`value_grad` at the
+        step's end, exact at every point it is asked about) sees: the step is
+        then cut back to the start of the piece the pass was in.
         """
         idx = slice(None) if self.active is None else self.active
         speed = float(np.sqrt(np.max(np.einsum("ij,ij->i", dx[idx], dx[idx]), initial=0.0)))
         if speed == 0:
             return float("inf")
-        if self._drift(x) > 0.5 * self.skin:
-            self._rebuild(x)
-        t_move = self.MOVE * self.gap / speed
+        piece = self.MOVE * self.gap / speed
+        t0 = 0.0
+        while True:
+            here = x if t0 == 0.0 else x + t0 * dx
+            if self._drift(here) > 0.5 * self.skin:
+                self._rebuild(here)
+            hit = self._first_contact(here, dx, check_floor=t0 > 0.0)
+            if hit < 0.0:  # below a floor at this piece's start: something passed in the piece before
+                return t0 - piece
+            if hit < piece:
+                return t0 + hit
+            if t0 + piece >= t_max:
+                return float("inf")
+            t0 += piece
+
+    def _first_contact(self, x: np.ndarray, dx: np.ndarray, check_floor: bool) -> float:
+        """First ``t >= 0`` at which a listed pair reaches its floor along ``x + t dx`` (inf: none does);
+        -1 when, with ``check_floor``, a pair is at or below its floor at ``x``."""
         p, m = self._pairs, self._floor
         if len(p) == 0:
-            return t_move
+            return float("inf")
         p0 = x[p[:, 0]] - x[p[:, 1]]
+        c = np.einsum("ij,ij->i", p0, p0) - m**2
+        if check_floor and np.any(c <= 0.0):
+            return -1.0
         v = dx[p[:, 0]] - dx[p[:, 1]]
         a = np.einsum("ij,ij->i", v, v)
         b = np.einsum("ij,ij->i", p0, v)
-        c = np.einsum("ij,ij->i", p0, p0) - m**2
         disc = b * b - a * c
         closing = (b < 0) & (disc >= 0) & (a > 0)
         if not np.any(closing):
-            return t_move
+            return float("inf")
         t = (-b[closing] - np.sqrt(disc[closing])) / a[closing]
-        return min(t_move, float(np.min(np.maximum(t, 0.0))))
+        return float(np.min(np.maximum(t, 0.0)))

@@ -220,7 +220,8 @@ def lbfgs(
     report: Report = _noreport,
     memory: int = 10,
     max_step: float | None = None,
-    precondition: bool = False,
+    precondition: str = "none",
+    refresh: int = 20,
 ) -> SolveResult:
     """Limited-memory BFGS over the free vertices, with a backtracking (Armijo) line search.
 
@@ -241,10 +242,16 @@ def lbfgs(
         Number of correction pairs kept.
     max_step : float or None, hyperbolic units
         Largest move of any vertex in one step (default: the median rest length of the stop's edges).
-    precondition : bool
-        Start each step's inverse Hessian from the springs' Laplacian
-        (:func:`spring_laplacian_solver`) instead of a multiple of the identity.
+    precondition : str
+        What each step's inverse Hessian starts from: ``none``, a multiple of
+        the identity; ``laplacian``, the springs' Laplacian
+        (:func:`spring_laplacian_solver`); ``hessian``, the energy's
+        projected Hessian (:func:`hessian_solver`), factored again every
+        ``refresh`` iterations.
+    refresh : int
     """
+    if precondition not in ("none", "laplacian", "hessian"):
+        raise ValueError(f"unknown precondition {precondition!r}; expected none, laplacian or hessian")
     x = np.array(x0, dtype=np.float64, copy=True)
     free = np.asarray(free, dtype=np.int64)
     ok, rms, mx = stop.converged(x)
@@ -268,7 +275,11 @@ def lbfgs(
     S: list[np.ndarray] = []
     Y: list[np.ndarray] = []
     gamma = 1.0 / lipschitz_estimate(energy, len(x))
-    h0 = spring_laplacian_solver(energy, len(x), free) if precondition else None
+    h0 = None
+    if precondition == "laplacian":
+        h0 = spring_laplacian_solver(energy, len(x), free)
+    elif precondition == "hessian":
+        h0 = hessian_solver(energy, x, free)
     bounded = any(hasattr(term, "max_step") for term in energy.terms)
     reason = "max_iterations"
     it = 0
@@ -291,7 +302,7 @@ def lbfgs(
         if bounded:
             here, step = x.copy(), np.zeros_like(x)
             here[free], step[free] = v.reshape(-1, 3), d.reshape(-1, 3)
-            t = min(t, 0.9 * energy.max_step(here, step))
+            t = min(t, 0.9 * energy.max_step(here, step, t))
         accepted = False
         for _ in range(30):
             v_new = project(v + t * d)
@@ -320,6 +331,8 @@ def lbfgs(
             gamma = sy / dot(y_, y_)
         v, f, g = v_new, f_new, g_new
         it += 1
+        if precondition == "hessian" and it % refresh == 0:
+            h0 = hessian_solver(energy, x, free)
         energies.append(f)
         ok, rms, mx = stop.converged(x)
         report(it, f, rms, mx)
@@ -400,6 +413,64 @@ def spring_laplacian_solver(energy: Energy, n: int, free: np.ndarray) -> Callabl
 
     def solve(q: np.ndarray) -> np.ndarray:
         return lu.solve(np.ascontiguousarray(q.reshape(f, 3))).ravel()
+
+    return solve
+
+
+def hessian_solver(energy: Energy, x: np.ndarray, free: np.ndarray, regularise: float = 1e-6) -> Callable[[np.ndarray], np.ndarray]:
+    """``q -> H^-1 q`` for the energy's positive semi-definite Hessian blocks at ``x`` on the free vertices.
+
+    ``H`` sums :meth:`fabkit.embedding.energy.Energy.hessian_blocks`: the
+    springs' Hessian with each compressed spring's transverse part dropped,
+    the floor's and the barrier's convex parts (the projected Newton of
+    Teran et al. 2005 and of Incremental Potential Contact). Unlike the
+    Laplacian (:func:`spring_laplacian_solver`) it knows that a stretched
+    spring resists along itself only, so bending the sheet, which gravity
+    asks for, is cheap and stretching it is dear. A diagonal of
+    ``regularise`` times the mean keeps ``H`` invertible in its null
+    directions (rigid motions, a flat sheet's normal).
+
+    Parameters
+    ----------
+    energy : Energy
+    x : (n, 3) float64
+    free : (f,) int64
+    regularise : float
+
+    Returns
+    -------
+    callable: (3 f,) float64 (x, y, z per free vertex) -> (3 f,) float64
+    """
+    from scipy.sparse import coo_matrix, identity
+    from scipy.sparse.linalg import splu
+
+    f = len(free)
+    where = np.full(len(x), -1, dtype=np.int64)
+    where[free] = np.arange(f)
+    rows, cols, vals = [], [], []
+    lane = np.arange(3)
+    for r, c, b in energy.hessian_blocks(x):
+        wr, wc = where[r], where[c]
+        on = (wr >= 0) & (wc >= 0)
+        wr, wc, b = wr[on], wc[on], b[on]
+        rows.append((3 * wr[:, None, None] + lane[None, :, None] + 0 * lane[None, None, :]).ravel())
+        cols.append((3 * wc[:, None, None] + lane[None, None, :] + 0 * lane[None, :, None]).ravel())
+        vals.append(b.ravel())
+    size = 3 * f
+    if rows:
+        H = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(size, size)).tocsc()
+    else:
+        H = coo_matrix((size, size)).tocsc()
+    diag = H.diagonal()
+    mean = float(diag.mean()) if size and diag.mean() > 0 else 1.0
+    H = (H + identity(size, format="csc") * (regularise * mean)).tocsc()
+    # H is symmetric positive definite: the minimum degree ordering of H + H^T and every pivot on the
+    # diagonal (SuperLU's default threshold pivoting swaps rows at small pivots, and its fill then grows
+    # a thousandfold: minutes for one factor of a radius-3 disk, against 0.4 s)
+    lu = splu(H, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True, "DiagPivotThresh": 0.0})
+
+    def solve(q: np.ndarray) -> np.ndarray:
+        return lu.solve(np.ascontiguousarray(q))
 
     return solve
 

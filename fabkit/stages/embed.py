@@ -28,7 +28,7 @@ from pydantic import Field
 
 from fabkit.schema import SectionModel, derive
 
-VERSION = 7
+VERSION = 8
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
