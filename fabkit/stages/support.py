@@ -21,7 +21,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.schema import SectionModel, derive
 
-VERSION = 18
+VERSION = 19
 
 
 class Section(SectionModel):

@@ -294,6 +294,20 @@ def plan_trees(
         near = near[(np.linalg.norm(near[:, :2] - p[:2], axis=1) < o.sample_mm) & (near[:, 2] < p[2] - 1e-3)]
         return float(near[:, 2].max()) if len(near) else -np.inf
 
+    def contact_inside(p: np.ndarray, target: np.ndarray) -> bool:
+        """Whether a tip from ``p`` into ``target`` has the low side of its contact inside the model.
+
+        The contact is a ring of the tip's radius ``depth`` past ``target``
+        along the tip, square to it; leaning, its lowest point is on its downhill side.
+        """
+        if model is None:
+            return True
+        u = (target - p) / max(float(np.linalg.norm(target - p)), 1e-12)
+        w = np.array([0.0, 0.0, -1.0]) + u[2] * u  # straight down, square to the tip
+        nw = float(np.linalg.norm(w))
+        low = target + depth * u + (0.5 * o.tip_mm / nw) * w if nw > 1e-9 else target + depth * u
+        return model_below(low + np.array([0.0, 0.0, 1e-3])) == np.inf
+
     def land_on_model(i_node: int, p: np.ndarray, r: float) -> None:
         """End a branch that cannot keep clear on the model below it: a tip into its upper face.
 
@@ -324,7 +338,14 @@ def plan_trees(
                 finish(i_node, p, r, False)
                 return
             pool = np.flatnonzero(within)
-            target = near[pool[np.argmin(np.hypot(run[pool], drop[pool]))]]
+            pool = pool[np.argsort(np.hypot(run[pool], drop[pool]), kind="stable")]
+            # the nearest whose contact lies in the model: by a sheet's rim a leaning tip's
+            # low side comes out beneath the rim, in mid air (its first layer an island)
+            good = next((k for k in pool if contact_inside(p, near[k])), None)
+            if good is None:
+                finish(i_node, p, r, False)
+                return
+            target = near[good]
         u = target - p
         length = float(np.linalg.norm(u))
         u = u / max(length, 1e-12)
