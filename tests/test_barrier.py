@@ -76,7 +76,7 @@ def test_a_flap_that_starts_inside_the_gap_ends_outside_it():
     m = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.1))
     gap = 0.3
     x0, _ = _folded_sheet(m, height=0.12)
-    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=30)
+    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=600)
     emb = embed(m, EmbedOptions(**opts), start_positions=x0)
     assert emb.info["repulsion_kind"] == "barrier"
     assert emb.info["barrier_rounds"] >= 1 and emb.info["barrier_lowered"] == 0

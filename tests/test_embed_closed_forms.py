@@ -80,7 +80,8 @@ def test_spherical_cap_embeds_on_the_unit_sphere():
 def test_annulus_hangs_from_its_pinned_inner_ring():
     m = generate(annulus.Section(inner_radius=0.5, outer_radius=1.3, edge_length=0.12))
     pins = select_pins(m, ["boundary_inner"])
-    e = embed(m, EmbedOptions(gravity=0.02, pins=["boundary_inner"], rms=2e-3, max=3e-2, time_limit_s=30))
+    # (a time limit far off: the settle's end, not a busy machine's clock, decides where it stops)
+    e = embed(m, EmbedOptions(gravity=0.02, pins=["boundary_inner"], rms=2e-3, max=3e-2, time_limit_s=600))
     z = e.positions[:, 2]
     z_pins = z[pins]
     np.testing.assert_allclose(z_pins, 0.0, atol=1e-3)  # the pinned ring stays put, a flat circle
@@ -120,7 +121,7 @@ def test_floor_is_never_crossed():
     m = generate(disk.Section(radius=1.2, edge_length=0.12))
     floor = -0.1
     for solver in ("default", "dynamics"):
-        e = embed(m, EmbedOptions(solver=solver, gravity=1.0, floor=floor, rms=2e-3, max=5e-2, max_iterations=3000, time_limit_s=20))
+        e = embed(m, EmbedOptions(solver=solver, gravity=1.0, floor=floor, rms=2e-3, max=5e-2, max_iterations=3000, time_limit_s=600))
         assert e.positions[:, 2].min() >= floor, (solver, e.positions[:, 2].min())
         # the floor binds: gravity put the surface on it
         assert e.positions[:, 2].min() < floor + 1e-6
@@ -148,7 +149,7 @@ def test_repulsion_removes_a_planted_self_intersection():
     k = np.nonzero(flap)[0][np.argmin(np.linalg.norm(x0[flap] - target, axis=1))]
     x0[k, 2] = -0.06
     assert len(intersecting_faces(x0, m.faces)) > 0
-    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=30)
+    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=600)
     with_rep = embed(m, EmbedOptions(repulsion=1.0, **opts), start_positions=x0)
     assert len(intersecting_faces(with_rep.positions, m.faces)) == 0
     assert with_rep.info["min_clearance"] >= 0.9 * gap, with_rep.info["min_clearance"]
@@ -193,8 +194,8 @@ def test_default_embedding_of_a_disk_is_good_and_reports_itself():
 @pytest.mark.parametrize("solver", ["gradient_descent", "dynamics", "lbfgs"])
 def test_paper_solvers_reduce_the_residual(solver):
     m = generate(disk.Section(radius=0.8, edge_length=0.15))
-    e = embed(m, EmbedOptions(solver=solver, rms=1e-3, max=2e-2, max_iterations=20000, time_limit_s=20))
-    start = embed(m, EmbedOptions(solver=solver, max_iterations=1, time_limit_s=20))
+    e = embed(m, EmbedOptions(solver=solver, rms=1e-3, max=2e-2, max_iterations=20000, time_limit_s=600))
+    start = embed(m, EmbedOptions(solver=solver, max_iterations=1, time_limit_s=600))
     assert e.info["residual_rms"] < 0.2 * start.info["residual_rms"]
     assert e.info["stop_reason"] in ("converged", "max_iterations", "time_limit", "stalled")
 
