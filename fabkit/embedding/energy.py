@@ -329,17 +329,18 @@ class Hinge:
         jc = proj @ _skew(u)
         jac = np.stack([-(jb + jc), jb, jc], axis=1)  # (m, 3 corners, 3, 3): dn_f / dx_corner
         m = len(f)
-        count = np.bincount(self.fa, minlength=m) + np.bincount(self.fb, minlength=m)
+        own = (self.weight * (np.bincount(self.fa, minlength=m) + np.bincount(self.fb, minlength=m)))[:, None, None]
+        ja, jb_, fa, fb = jac[self.fa], jac[self.fb], f[self.fa], f[self.fb]
         rows, cols, blocks = [], [], []
         for p in range(3):
             for q in range(3):
                 # sum over a face's hinges of w J_p^T J_q: the face's own blocks, once per hinge it is in
                 rows.append(f[:, p])
                 cols.append(f[:, q])
-                blocks.append((self.weight * count)[:, None, None] * np.einsum("mki,mkj->mij", jac[:, p], jac[:, q]))
-                cross_pq = -self.weight * np.einsum("eki,ekj->eij", jac[self.fa, p], jac[self.fb, q])
-                rows += [f[self.fa, p], f[self.fb, q]]
-                cols += [f[self.fb, q], f[self.fa, p]]
+                blocks.append(own * np.einsum("mki,mkj->mij", jac[:, p], jac[:, q]))
+                cross_pq = -self.weight * np.einsum("eki,ekj->eij", ja[:, p], jb_[:, q])
+                rows += [fa[:, p], fb[:, q]]
+                cols += [fb[:, q], fa[:, p]]
                 blocks += [cross_pq, cross_pq.transpose(0, 2, 1)]
         return np.concatenate(rows), np.concatenate(cols), np.concatenate(blocks)
 

@@ -281,23 +281,26 @@ class BarrierRepulsion:
         """Largest move of a vertex since the neighbour list was built."""
         return largest_move(x, self._anchor, self.active)
 
-    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
-        if self.weight == 0:
-            return 0.0, np.zeros_like(x)
+    def _in_band(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The listed pairs within their band of the floor at ``x`` (the list rebuilt first if it has drifted):
+        pairs (k, 2), ``d = x_i - x_j`` (k, 3), distances, floors and band widths (k,)."""
         if self._drift(x) > 0.5 * self.skin:
             self._rebuild(x)
         p, m = self._pairs, self._floor
-        if len(p) == 0:
-            return 0.0, np.zeros_like(x)
         d = x[p[:, 0]] - x[p[:, 1]]
         r = np.sqrt(np.einsum("ij,ij->i", d, d))
         band = self.width * m
         near = r < m + band
-        if not np.any(near):
+        return p[near], d[near], r[near], m[near], band[near]
+
+    def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        if self.weight == 0:
             return 0.0, np.zeros_like(x)
-        if np.any(r[near] <= m[near]):
+        p, d, r, m, band = self._in_band(x)
+        if len(p) == 0:
+            return 0.0, np.zeros_like(x)
+        if np.any(r <= m):
             return float("inf"), np.zeros_like(x)
-        p, d, r, m, band = p[near], d[near], r[near], m[near], band[near]
         s = (r - m) / band
         log_s = np.log(s)
         energy = float(-self.weight * np.einsum("i,i->", (s - 1.0) ** 2, log_s))
@@ -309,15 +312,10 @@ class BarrierRepulsion:
     def hessian_blocks(self, x: np.ndarray) -> Blocks:
         """The Hessian's convex part: the barrier's second derivative along each pair (its transverse part,
         ``b'(r) / r``, is negative: the barrier pushes apart)."""
-        if self._drift(x) > 0.5 * self.skin:
-            self._rebuild(x)
-        p, m = self._pairs, self._floor
-        d = x[p[:, 0]] - x[p[:, 1]]
-        r = np.sqrt(np.einsum("ij,ij->i", d, d))
-        band = self.width * m
-        near = (r < m + band) & (r > m)
-        p, d, r, band = p[near], d[near], r[near], band[near]
-        s = (r - m[near]) / band
+        p, d, r, m, band = self._in_band(x)
+        above = r > m
+        p, d, r, m, band = p[above], d[above], r[above], m[above], band[above]
+        s = (r - m) / band
         d2e = -self.weight * (2.0 * np.log(s) + 4.0 * (s - 1.0) / s - (s - 1.0) ** 2 / s**2) / band**2
         return pair_blocks(p[:, 0], p[:, 1], radial_blocks(d, r, np.maximum(d2e, 0.0), np.zeros(len(r))))
 

@@ -453,8 +453,9 @@ def hessian_solver(energy: Energy, x: np.ndarray, free: np.ndarray, regularise: 
         wr, wc = where[r], where[c]
         on = (wr >= 0) & (wc >= 0)
         wr, wc, b = wr[on], wc[on], b[on]
-        rows.append((3 * wr[:, None, None] + lane[None, :, None] + 0 * lane[None, None, :]).ravel())
-        cols.append((3 * wc[:, None, None] + lane[None, None, :] + 0 * lane[None, :, None]).ravel())
+        # block (row a, column b) of vertex pair (r, c) sits at (3 r + a, 3 c + b)
+        rows.append(np.broadcast_to(3 * wr[:, None, None] + lane[:, None], b.shape).ravel())
+        cols.append(np.broadcast_to(3 * wc[:, None, None] + lane, b.shape).ravel())
         vals.append(b.ravel())
     size = 3 * f
     if rows:
