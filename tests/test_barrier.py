@@ -54,6 +54,30 @@ def test_a_long_step_is_walked_in_pieces_and_stops_at_a_pair_first_listed_far_al
     assert term.max_step(_pair(5.0), dx, 1.5) == np.inf  # not within the step asked about
 
 
+def test_with_fold_a_pair_near_on_the_surface_keeps_a_floor_in_proportion_to_that_distance():
+    """A pair 1.0 apart on the surface, inside the far pairs' exclusion of 3: unheld without ``fold``; with
+    ``fold`` 0.5 its floor is 0.5 (the gap of 1.0 is more), and a pair nearer on the surface than ``fold_min``
+    stays unheld."""
+    def near(a, b):
+        return np.full(len(a), 1.0)
+
+    plain = BarrierRepulsion(1.0, 3.0, 1.0, near, _pair(0.8))
+    assert len(plain._pairs) == 0 and plain.value_grad(_pair(0.4))[0] == 0.0
+    term = BarrierRepulsion(1.0, 3.0, 1.0, near, _pair(0.8), fold=0.5, fold_min=0.9)
+    assert term._floor.tolist() == [0.5]
+    assert term.value_grad(_pair(0.8))[0] == 0.0  # beyond floor + half a floor
+    e, g = term.value_grad(_pair(0.6))
+    assert 0 < e < np.inf and g[0, 0] > 0 > g[1, 0]
+    assert term.value_grad(_pair(0.5))[0] == np.inf
+    dx = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert term.max_step(_pair(0.8), dx) == pytest.approx(0.15, rel=1e-12)  # 0.8 - 2 t = 0.5
+    # a far pair keeps the whole gap beside it
+    far = BarrierRepulsion(1.0, 3.0, 1.0, _far, _pair(1.4), fold=0.5, fold_min=0.9)
+    assert far._floor.tolist() == [1.0]
+    nearest = BarrierRepulsion(1.0, 3.0, 1.0, near, _pair(0.8), fold=0.5, fold_min=1.5)
+    assert len(nearest._pairs) == 0
+
+
 def test_a_pair_that_starts_too_close_gets_its_own_floor_and_is_pushed_out():
     x0 = _pair(0.5)
     term = BarrierRepulsion(1.0, 0.5, 1.0, _far, x0)

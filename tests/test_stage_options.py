@@ -26,7 +26,7 @@ def test_the_fields_each_implementation_takes_from_its_section_by_name():
     assert shared_fields(support.Section, StrutOptions) == {"overhang_deg", "tip_mm", "pillar_mm", "spacing_mm", "max_struts"}
     assert shared_fields(support.Section, TreeOptions) == {"tip_mm", "branch_mm", "trunk_mm"}
     assert shared_fields(support.Section, StandOptions) == {"base", "supports", "orient"}
-    named = {"solver", "bending", "hinge", "shear", "seed", "max_iterations", "time_limit_s", "repulsion", "repulsion_kind",
+    named = {"solver", "bending", "hinge", "shear", "seed", "max_iterations", "time_limit_s", "repulsion", "repulsion_kind", "fold",
              "gap_mm", "gravity", "pins", "floor", "start", "schedule", "ring_width", "window", "settle"}
     assert shared_fields(embed.Section, EmbedOptions) == named
     # the params dict adds the print scale and size, which pass by name too

@@ -62,6 +62,11 @@ class EmbedOptions:
         :class:`fabkit.embedding.repulsion.BarrierRepulsion`; needs L-BFGS's line search),
         ``cutoff`` (a soft penalty, KD-tree, O(n log n)), ``coulomb`` (all pairs,
         O(n^2)), or ``auto``: barrier with L-BFGS, cutoff with the fixed-step solvers.
+    fold : float
+        With the barrier, also hold vertex pairs from two edge lengths apart on
+        the surface up to the far pairs' exclusion at least ``fold`` times that
+        distance apart in space (0: off): a tight fold of the sheet cannot then
+        pass through itself. See :class:`fabkit.embedding.repulsion.BarrierRepulsion`.
     gap : float or None, hyperbolic units
         Distance to keep between parts far apart on the surface (from the
         print's gap in mm and scale); None: one median edge length.
@@ -117,6 +122,7 @@ class EmbedOptions:
     time_limit_s: float = 600.0
     repulsion: float = 1.0
     repulsion_kind: str = "auto"
+    fold: float = 0.0
     gap: float | None = None
     scale_mm: float | None = None
     size_mm: float | None = None
@@ -327,7 +333,9 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         g = rep["gap"]
         active = np.nonzero(placed)[0]
         if kind == "barrier":
-            term = BarrierRepulsion(g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active)
+            term = BarrierRepulsion(
+                g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active, fold=float(options.fold), fold_min=2.0 * h
+            )
             state_rep["lowered"] = term.lowered
             return term
         return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, active=active)

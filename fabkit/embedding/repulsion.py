@@ -27,16 +27,26 @@ PairDistance = Callable[[np.ndarray, np.ndarray], np.ndarray]
 def far_pairs_within(x: np.ndarray, active: np.ndarray | None, radius: float, exclusion: float, pair_distance: PairDistance) -> np.ndarray:
     """(p, 2) int64, i < j, sorted: the ``active`` vertex pairs (None: all) closer than ``radius``
     in space and at least ``exclusion`` apart on the surface (a neighbour list's pairs)."""
+    return pairs_within(x, active, radius, exclusion, pair_distance)[0]
+
+
+def pairs_within(
+    x: np.ndarray, active: np.ndarray | None, radius: float, exclusion: float, pair_distance: PairDistance
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`far_pairs_within`'s pairs and their distances on the surface, (p,) float64."""
     from scipy.spatial import cKDTree
 
     idx = np.arange(len(x)) if active is None else active
     pairs = cKDTree(x[idx]).query_pairs(radius, output_type="ndarray")
     if not len(pairs):
-        return np.zeros((0, 2), dtype=np.int64)
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
     pairs = idx[pairs]
-    pairs = pairs[pair_distance(pairs[:, 0], pairs[:, 1]) >= exclusion]
+    apart = pair_distance(pairs[:, 0], pairs[:, 1])
+    keep = apart >= exclusion
+    pairs, apart = pairs[keep], apart[keep]
     # query_pairs' order depends on the tree only; sort for a fixed summation order.
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order], apart[order]
 
 
 def largest_move(x: np.ndarray, anchor: np.ndarray, active: np.ndarray | None) -> float:
@@ -191,6 +201,14 @@ class BarrierRepulsion:
     placed, a gap raised since the last relaxation) gets ``shrink`` times its
     starting distance as floor instead and is pushed out from there.
 
+    With ``fold`` > 0, pairs nearer on the surface, from ``fold_min`` up to
+    ``exclusion``, are held too, with the floor ``fold`` times their distance
+    on the surface (at most the gap): a sheet then cannot fold so tight that
+    two of its points, a few edges apart on it, touch, or pass through each
+    other (at ``fold`` 0.5, the check stage's rule for far apart: twice as far
+    apart on the surface as in space). Vertex pairs whose floor is at least
+    two circumradii of the faces cannot cross their faces.
+
     Every point of a face lies within its circumradius of one of its
     vertices, so two far-apart faces that crossed would bring two vertices
     within two circumradii: with the faces' circumradius under 0.42 gaps (a
@@ -212,6 +230,11 @@ class BarrierRepulsion:
     width : float
         The barrier acts within ``width`` times the floor above it.
     shrink : float
+    fold : float
+        Floor of the pairs nearer than ``exclusion`` on the surface, as a
+        fraction of that distance (0: those pairs are not held).
+    fold_min : float, hyperbolic units
+        Nearest pairs on the surface held with ``fold``.
     """
 
     name = "repulsion"
@@ -228,8 +251,12 @@ class BarrierRepulsion:
         active: np.ndarray | None = None,
         width: float = 0.5,
         shrink: float = 0.9,
+        fold: float = 0.0,
+        fold_min: float = 0.0,
     ):
         self.gap = float(gap)
+        self.fold = float(fold)
+        self.fold_min = float(fold_min)
         self.exclusion = float(exclusion)
         self.weight = float(weight)
         self.pair_distance = pair_distance
@@ -266,8 +293,16 @@ class BarrierRepulsion:
         return np.sqrt(np.einsum("ij,ij->i", d, d))
 
     def _rebuild(self, x: np.ndarray) -> None:
-        pairs = far_pairs_within(x, self.active, self.reach + self.skin, self.exclusion, self.pair_distance)
-        floor = np.full(len(pairs), self.gap)
+        if self.fold > 0:
+            pairs, apart = pairs_within(x, self.active, self.reach + self.skin, min(self.fold_min, self.exclusion), self.pair_distance)
+            floor = np.where(apart >= self.exclusion, self.gap, np.minimum(self.gap, self.fold * apart))
+            if len(pairs):  # a near pair is listed only while it could come within its band before the next rebuild
+                d = x[pairs[:, 0]] - x[pairs[:, 1]]
+                keep = np.einsum("ij,ij->i", d, d) < (floor * (1.0 + self.width) + self.skin) ** 2
+                pairs, floor = pairs[keep], floor[keep]
+        else:
+            pairs = far_pairs_within(x, self.active, self.reach + self.skin, self.exclusion, self.pair_distance)
+            floor = np.full(len(pairs), self.gap)
         if len(self._lowered_keys) and len(pairs):
             keys = self._keys(pairs)
             at = np.clip(np.searchsorted(self._lowered_keys, keys), 0, len(self._lowered_keys) - 1)

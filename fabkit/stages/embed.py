@@ -28,7 +28,7 @@ from pydantic import Field
 
 from fabkit.schema import SectionModel, derive
 
-VERSION = 8
+VERSION = 9
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
@@ -64,6 +64,14 @@ class Section(SectionModel):
         description="barrier: parts far apart on the surface never come closer than the gap (a barrier and collision-free "
         "steps; needs the default solver); cutoff: a soft short-range penalty; coulomb: the paper's all-pairs 1/r, O(n^2); "
         "auto: barrier with the default solver, cutoff with gradient_descent and dynamics",
+    )
+    fold: float = Field(
+        default=0.0,
+        ge=0,
+        le=0.9,
+        description="barrier: also keep points of the sheet two or more edges apart on it at least this fraction of that distance "
+        "apart in space (0: off; 0.5 is the check stage's rule for far apart), so that a tight fold cannot pass through "
+        "itself; for large radii, whose rims fold tighter than the far pairs' floor reaches",
     )
     clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least the wall (thicken.thickness_mm, plus embossed ridges) + this")
     gap_mm: float = Field(
