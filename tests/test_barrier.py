@@ -106,3 +106,42 @@ def test_a_flap_that_starts_inside_the_gap_ends_outside_it():
     assert emb.info["barrier_rounds"] >= 1 and emb.info["barrier_lowered"] == 0
     assert emb.info["min_clearance"] >= gap, emb.info["min_clearance"]
     assert emb.info["residual_rms"] <= 1e-3
+
+
+
+def test_with_fold_no_pair_a_few_edges_apart_on_the_sheet_ends_closer_than_half_that_in_space():
+    """A flat sheet folded over itself by a crease of radius 0.06, with a gap of 0.3 and no bending resistance.
+
+    Across the crease, points 0.2 to 0.9 apart on the sheet (inside the far
+    pairs' exclusion of three gaps) start as close as 0.4 times their floor.
+    Without ``fold`` nothing holds them and hundreds end below half their
+    distance on the sheet; with ``fold`` 0.5 none does, and nothing crosses.
+    """
+    from scipy.spatial import cKDTree
+
+    from fabkit.embedding import intrinsic
+    from fabkit.embedding.driver import EXCLUSION_GAPS
+    from fabkit.mesh import EDGE
+    from fabkit.meshops.intersect import intersecting_pairs
+
+    m = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.1))
+    gap = 0.3
+    x0, _ = _folded_sheet(m, height=0.12)
+    h = float(np.median(m.rest[m.spring_kind == EDGE]))
+
+    def below_floor(x):
+        pairs = cKDTree(x).query_pairs(gap, output_type="ndarray")
+        apart = intrinsic.distance(m.uv[pairs[:, 0]], m.uv[pairs[:, 1]], m.model, m.period)
+        held = apart >= 2.0 * h
+        floor = np.where(apart >= EXCLUSION_GAPS * gap, gap, np.minimum(gap, 0.5 * apart))
+        r = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+        return int(np.count_nonzero(r[held] < floor[held]))
+
+    assert below_floor(x0) > 1000
+    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=600)
+    plain = embed(m, EmbedOptions(**opts), start_positions=x0)
+    assert below_floor(plain.positions) > 100
+    held = embed(m, EmbedOptions(fold=0.5, **opts), start_positions=x0)
+    assert held.info["stop_reason"] == "converged" and held.info["barrier_lowered"] == 0
+    assert below_floor(held.positions) == 0
+    assert len(intersecting_pairs(held.positions, np.asarray(m.faces))) == 0
