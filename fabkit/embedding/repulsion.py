@@ -206,8 +206,10 @@ class BarrierRepulsion:
     on the surface (at most the gap): a sheet then cannot fold so tight that
     two of its points, a few edges apart on it, touch, or pass through each
     other (at ``fold`` 0.5, the check stage's rule for far apart: twice as far
-    apart on the surface as in space). Vertex pairs whose floor is at least
-    two circumradii of the faces cannot cross their faces.
+    apart on the surface as in space). Two faces cross only where a pair of
+    their vertices comes within two circumradii, so faces whose vertex pairs
+    are all held at a floor at least that cannot cross; nearer pairs, and
+    faces that share a vertex, are left to the hinge and the check stage.
 
     Every point of a face lies within its circumradius of one of its
     vertices, so two far-apart faces that crossed would bring two vertices
@@ -293,16 +295,15 @@ class BarrierRepulsion:
         return np.sqrt(np.einsum("ij,ij->i", d, d))
 
     def _rebuild(self, x: np.ndarray) -> None:
-        if self.fold > 0:
-            pairs, apart = pairs_within(x, self.active, self.reach + self.skin, min(self.fold_min, self.exclusion), self.pair_distance)
-            floor = np.where(apart >= self.exclusion, self.gap, np.minimum(self.gap, self.fold * apart))
-            if len(pairs):  # a near pair is listed only while it could come within its band before the next rebuild
-                d = x[pairs[:, 0]] - x[pairs[:, 1]]
-                keep = np.einsum("ij,ij->i", d, d) < (floor * (1.0 + self.width) + self.skin) ** 2
-                pairs, floor = pairs[keep], floor[keep]
-        else:
-            pairs = far_pairs_within(x, self.active, self.reach + self.skin, self.exclusion, self.pair_distance)
-            floor = np.full(len(pairs), self.gap)
+        nearest = min(self.fold_min, self.exclusion) if self.fold > 0 else self.exclusion
+        pairs, apart = pairs_within(x, self.active, self.reach + self.skin, nearest, self.pair_distance)
+        near = apart < self.exclusion
+        floor = np.where(near, np.minimum(self.gap, self.fold * apart), self.gap)
+        if np.any(near):  # a near pair is listed only while it could come within its band before the next rebuild
+            d = x[pairs[near, 0]] - x[pairs[near, 1]]
+            keep = ~near
+            keep[near] = np.einsum("ij,ij->i", d, d) < (floor[near] * (1.0 + self.width) + self.skin) ** 2
+            pairs, floor = pairs[keep], floor[keep]
         if len(self._lowered_keys) and len(pairs):
             keys = self._keys(pairs)
             at = np.clip(np.searchsorted(self._lowered_keys, keys), 0, len(self._lowered_keys) - 1)
