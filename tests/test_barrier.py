@@ -145,3 +145,48 @@ def test_with_fold_no_pair_a_few_edges_apart_on_the_sheet_ends_closer_than_half_
     assert held.info["stop_reason"] == "converged" and held.info["barrier_lowered"] == 0
     assert below_floor(held.positions) == 0
     assert len(intersecting_pairs(held.positions, np.asarray(m.faces))) == 0
+
+
+def test_fold_auto_comes_on_only_after_a_relaxation_that_ends_with_a_tight_fold():
+    """``fold: auto`` watches the pairs ``fold`` would hold (two edges to three gaps apart on the surface).
+
+    A flat sheet has none closer than half its distance on the sheet, the
+    crease-folded sheet has thousands. A radius-2 disk's growth never folds
+    that tight, so with ``auto`` its embedding is the one without ``fold``,
+    bit for bit; from the folded sheet ``fold`` comes on after the first
+    relaxation, holds from the second, and nothing crosses.
+    """
+    from fabkit.embedding import intrinsic
+    from fabkit.embedding.driver import FOLD_AUTO, _tight_fold
+    from fabkit.mesh import EDGE
+    from fabkit.meshops.intersect import intersecting_pairs
+
+    m = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.1))
+    gap = 0.3
+    h = float(np.median(m.rest[m.spring_kind == EDGE]))
+
+    def pair_distance(a, b):
+        return intrinsic.distance(m.uv[a], m.uv[b], m.model, m.period)
+
+    everyone = np.arange(m.n_vertices)
+    flat = np.column_stack([m.uv, np.zeros(m.n_vertices)])
+    x0, _ = _folded_sheet(m, height=0.12)
+    assert not _tight_fold(flat, everyone, gap, h, pair_distance)
+    assert _tight_fold(x0, everyone, gap, h, pair_distance)
+
+    opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=600)
+    folded = embed(m, EmbedOptions(fold="auto", **opts), start_positions=x0)
+    assert folded.info["fold"] == FOLD_AUTO and folded.info["fold_from_relaxation"] == 2
+    assert folded.info["barrier_rounds"] >= 1
+    assert len(intersecting_pairs(folded.positions, np.asarray(m.faces))) == 0
+
+    d = generate(disk.Section(radius=2.0, edge_length=0.12))
+    auto, off = embed(d, EmbedOptions(fold="auto", seed=0)), embed(d, EmbedOptions(seed=0))
+    assert auto.info["fold"] == 0.0 and auto.info["fold_from_relaxation"] is None
+    assert np.array_equal(auto.positions, off.positions)
+
+
+def test_an_unknown_fold_is_refused():
+    m = generate(disk.Section(radius=1.0, edge_length=0.2))
+    with pytest.raises(ValueError, match="fold"):
+        embed(m, EmbedOptions(fold="sometimes"))

@@ -14,7 +14,7 @@ import numpy as np
 
 from fabkit.embedding import intrinsic, quality
 from fabkit.embedding.energy import Energy, Floor, Gravity, Hinge, Rising, Springs, Steepness, face_areas, vertex_areas
-from fabkit.embedding.repulsion import BarrierRepulsion, CoulombRepulsion, CutoffRepulsion
+from fabkit.embedding.repulsion import BarrierRepulsion, CoulombRepulsion, CutoffRepulsion, pairs_within
 from fabkit.embedding.schedule import Growth, grow
 from fabkit.embedding.solvers import SOLVERS, SolveResult, Stop
 from fabkit.embedding.start import STARTS, centre_uv
@@ -30,6 +30,9 @@ EXCLUSION_GAPS = 3.0
 
 #: Relaxations of the whole surface after the last, while pairs still start one below their floor.
 BARRIER_ROUNDS = 6
+
+#: ``fold: auto``'s floor, as a fraction of the distance on the surface: the check stage's rule for far apart.
+FOLD_AUTO = 0.5
 
 #: Pin selections by name (see :func:`select_pins`).
 PIN_SELECTIONS = ("boundary", "boundary_inner", "boundary_outer", "centre")
@@ -62,11 +65,14 @@ class EmbedOptions:
         :class:`fabkit.embedding.repulsion.BarrierRepulsion`; needs L-BFGS's line search),
         ``cutoff`` (a soft penalty, KD-tree, O(n log n)), ``coulomb`` (all pairs,
         O(n^2)), or ``auto``: barrier with L-BFGS, cutoff with the fixed-step solvers.
-    fold : float
+    fold : float or "auto"
         With the barrier, also hold vertex pairs from two edge lengths apart on
         the surface up to the far pairs' exclusion at least ``fold`` times that
         distance apart in space (0: off): a tight fold of the sheet cannot then
         pass through itself. See :class:`fabkit.embedding.repulsion.BarrierRepulsion`.
+        ``auto``: off until a relaxation (a ring of the growth) ends with such a
+        pair closer than :data:`FOLD_AUTO` times its distance on the surface,
+        then :data:`FOLD_AUTO` for every relaxation after it (see :func:`_tight_fold`).
     gap : float or None, hyperbolic units
         Distance to keep between parts far apart on the surface (from the
         print's gap in mm and scale); None: one median edge length.
@@ -122,7 +128,7 @@ class EmbedOptions:
     time_limit_s: float = 600.0
     repulsion: float = 1.0
     repulsion_kind: str = "auto"
-    fold: float = 0.0
+    fold: float | str = 0.0
     gap: float | None = None
     scale_mm: float | None = None
     size_mm: float | None = None
@@ -328,14 +334,20 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     if kind == "barrier" and SOLVER_OF.get(options.solver) != "lbfgs":
         raise ValueError(f"repulsion_kind barrier needs a line search: solver {options.solver!r} takes fixed steps (use cutoff)")
     state_rep: dict[str, int] = {"lowered": 0}
+    # fold: auto watches the pairs it would hold and holds them once a relaxation ends with one below its floor
+    if isinstance(options.fold, str) and options.fold != "auto":
+        raise ValueError(f"unknown fold {options.fold!r}; expected auto or a fraction from 0 to 0.9")
+    fold_auto = options.fold == "auto" and kind == "barrier" and options.repulsion > 0
+    fold = {"value": 0.0 if options.fold == "auto" else float(options.fold), "pending": False, "at": -1, "relaxations": 0}
 
     def repulsion_term(x: np.ndarray, placed: np.ndarray):
         g = rep["gap"]
         active = np.nonzero(placed)[0]
         if kind == "barrier":
             term = BarrierRepulsion(
-                g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active, fold=float(options.fold), fold_min=2.0 * h
+                g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active, fold=fold["value"], fold_min=2.0 * h
             )
+            fold["pending"] = False
             state_rep["lowered"] = term.lowered
             return term
         return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, active=active)
@@ -434,6 +446,9 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         budget["left"] -= res.iterations
         budget["used"] += res.iterations
         x[:] = res.x
+        fold["relaxations"] += 1
+        if fold_auto and fold["value"] == 0.0 and _tight_fold(x, free, rep["gap"], h, pair_distance):
+            fold.update(value=FOLD_AUTO, pending=True, at=fold["relaxations"])
         return res
 
     results: list[SolveResult] = []
@@ -494,7 +509,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     # Pairs that started a relaxation below their floor (placed there, or the gap grew with the print's
     # extent) were only pushed out from where they were: relax again until none starts below.
     rounds = 0
-    while kind == "barrier" and options.repulsion > 0 and state_rep["lowered"] and rounds < BARRIER_ROUNDS:
+    # (A fold: auto that came on in the last relaxation has not held anything yet: one more, at least.)
+    while kind == "barrier" and options.repulsion > 0 and (state_rep["lowered"] or fold["pending"]) and rounds < BARRIER_ROUNDS:
         if time.monotonic() > deadline or budget["left"] <= 0:
             break
         rounds += 1
@@ -506,7 +522,21 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     emb.info["repulsion_kind"] = kind
     emb.info["barrier_rounds"] = rounds
     emb.info["barrier_lowered"] = int(state_rep["lowered"])
+    emb.info["fold"] = fold["value"]
+    emb.info["fold_from_relaxation"] = None if fold["at"] < 0 else int(fold["at"]) + 1  # the first relaxation it held
     return emb
+
+
+def _tight_fold(x: np.ndarray, free: np.ndarray, gap: float, h: float, pair_distance) -> bool:
+    """Whether two ``free`` vertices from two edge lengths to the far pairs' exclusion apart on the surface
+    are closer in space than :data:`FOLD_AUTO` times that distance (``fold: auto``'s cue: the floor it would hold)."""
+    exclusion = EXCLUSION_GAPS * gap
+    if len(free) < 2 or exclusion <= 2.0 * h:
+        return False
+    pairs, apart = pairs_within(x, free, FOLD_AUTO * exclusion, 2.0 * h, pair_distance)
+    near = apart < exclusion
+    d = x[pairs[near, 0]] - x[pairs[near, 1]]
+    return bool(np.any(np.einsum("ij,ij->i", d, d) < (FOLD_AUTO * apart[near]) ** 2))
 
 
 def _update_gap(rep: dict, x: np.ndarray, options: EmbedOptions, h: float) -> None:

@@ -21,14 +21,14 @@ them; the growth schedule then grows the surface from them.
 
 from __future__ import annotations
 
-from typing import Literal, Union
+from typing import Annotated, Literal, Union
 
 import numpy as np  # noqa: F401  (stage modules import only numpy and pydantic at top level)
 from pydantic import Field
 
 from fabkit.schema import SectionModel, derive
 
-VERSION = 9
+VERSION = 10
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 
@@ -65,13 +65,12 @@ class Section(SectionModel):
         "steps; needs the default solver); cutoff: a soft short-range penalty; coulomb: the paper's all-pairs 1/r, O(n^2); "
         "auto: barrier with the default solver, cutoff with gradient_descent and dynamics",
     )
-    fold: float = Field(
+    fold: Union[Literal["auto"], Annotated[float, Field(ge=0, le=0.9)]] = Field(
         default=0.0,
-        ge=0,
-        le=0.9,
         description="barrier: also keep points of the sheet two or more edges apart on it at least this fraction of that distance "
-        "apart in space (0: off; 0.5 is the check stage's rule for far apart), so that a tight fold cannot pass through "
-        "itself; for large radii, whose rims fold tighter than the far pairs' floor reaches",
+        "apart in space, so that a tight fold cannot pass through itself (0.5 is the check stage's rule for far apart); "
+        "auto: off until a ring of the growth ends with such a pair closer than half its distance on the sheet, then 0.5 from "
+        "the next ring on; 0: off. For large radii, whose rims fold tighter than the far pairs' floor reaches (a radius-4.5 disk)",
     )
     clearance_mm: float = Field(default=0.4, ge=0, description="air between thickened walls, in mm: the gap is at least the wall (thicken.thickness_mm, plus embossed ridges) + this")
     gap_mm: float = Field(
