@@ -174,7 +174,7 @@ def apply_override(data: dict, path: list[str], value: Any, source: str) -> None
 
 
 #: Names pydantic gives the members of a union in an error's location (``support.orient.list[float].0``).
-_UNION_TAGS = ("int", "float", "str", "bool", "none")
+_UNION_TAGS = ("int", "float", "str", "bool", "none", "constrained-float", "constrained-int")
 
 
 def _loc_to_key(loc: tuple, data: dict) -> str:

@@ -195,6 +195,14 @@ def test_every_float_is_finite_and_in_range_when_the_recipe_loads(tmp_path, over
     assert expect in message and "less than or equal" not in message, line
 
 
+@pytest.mark.parametrize("value, expect", [("1.5", "1.5: expected less than or equal to 0.9"), ("sometimes", "'sometimes': expected 'auto'")])
+def test_a_key_that_takes_a_word_or_a_number_is_named_without_pydantics_member_tags(tmp_path, value, expect):
+    """``embed.fold`` is ``auto`` or a fraction: the line names the key as the recipe spells it."""
+    with pytest.raises(RecipeError) as info:
+        load_recipe(write(tmp_path, GOOD), [f"embed.fold={value}"])
+    assert f": embed.fold: {expect}" in str(info.value), str(info.value)
+
+
 def test_unknown_top_level_key_lists_the_recipe_names(tmp_path):
     with pytest.raises(RecipeError, match="unknown key") as info:
         load_recipe(write(tmp_path, GOOD + "validat: {}\n"))

@@ -91,7 +91,8 @@ def check_surface(
                 f"the embedded surface crosses itself: {len(pairs)} face pairs ({len(faces_hit)} faces), "
                 f"e.g. faces {int(pairs[0, 0])} and {int(pairs[0, 1])} at "
                 f"({where[0]:.1f}, {where[1]:.1f}, {where[2]:.1f}) mm",
-                hint="embed.repulsion (push the sheets apart), or check.allow: true to build anyway",
+                hint="embed.fold: auto or 0.5 (hold tight folds of the sheet), embed.repulsion (push the sheets apart), "
+                "or check.allow: true to build anyway",
             )
     return Artifact(
         arrays={"pairs": pairs.astype(np.int64).reshape(-1, 2), "points": points.astype(np.float64).reshape(-1, 3)},
