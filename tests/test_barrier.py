@@ -171,8 +171,8 @@ def test_fold_auto_comes_on_only_after_a_relaxation_that_ends_with_a_tight_fold(
     everyone = np.arange(m.n_vertices)
     flat = np.column_stack([m.uv, np.zeros(m.n_vertices)])
     x0, _ = _folded_sheet(m, height=0.12)
-    assert not _tight_fold(flat, everyone, gap, h, pair_distance)
-    assert _tight_fold(x0, everyone, gap, h, pair_distance)
+    assert not _tight_fold(flat, everyone, gap, 2.0 * h, pair_distance)
+    assert _tight_fold(x0, everyone, gap, 2.0 * h, pair_distance)
 
     opts = dict(solver="lbfgs", gap=gap, rms=1e-3, max=2e-2, hinge=0.0, bending=0.0, max_iterations=3000, time_limit_s=600)
     folded = embed(m, EmbedOptions(fold="auto", **opts), start_positions=x0)

@@ -338,16 +338,17 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     if isinstance(options.fold, str) and options.fold != "auto":
         raise ValueError(f"unknown fold {options.fold!r}; expected auto or a fraction from 0 to 0.9")
     fold_auto = options.fold == "auto" and kind == "barrier" and options.repulsion > 0
-    fold = {"value": 0.0 if options.fold == "auto" else float(options.fold), "pending": False, "at": -1, "relaxations": 0}
+    fold_min = 2.0 * h
+    # "at": the relaxation whose end set an auto fold's floor (-1: none); that floor holds from the one after
+    fold = {"value": 0.0 if options.fold == "auto" else float(options.fold), "at": -1, "relaxations": 0}
 
     def repulsion_term(x: np.ndarray, placed: np.ndarray):
         g = rep["gap"]
         active = np.nonzero(placed)[0]
         if kind == "barrier":
             term = BarrierRepulsion(
-                g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active, fold=fold["value"], fold_min=2.0 * h
+                g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, x, active=active, fold=fold["value"], fold_min=fold_min
             )
-            fold["pending"] = False
             state_rep["lowered"] = term.lowered
             return term
         return {"cutoff": CutoffRepulsion, "coulomb": CoulombRepulsion}[kind](g, EXCLUSION_GAPS * g, options.repulsion, pair_distance, active=active)
@@ -447,8 +448,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         budget["used"] += res.iterations
         x[:] = res.x
         fold["relaxations"] += 1
-        if fold_auto and fold["value"] == 0.0 and _tight_fold(x, free, rep["gap"], h, pair_distance):
-            fold.update(value=FOLD_AUTO, pending=True, at=fold["relaxations"])
+        if fold_auto and fold["value"] == 0.0 and _tight_fold(x, free, rep["gap"], fold_min, pair_distance):
+            fold.update(value=FOLD_AUTO, at=fold["relaxations"])
         return res
 
     results: list[SolveResult] = []
@@ -510,7 +511,7 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     # extent) were only pushed out from where they were: relax again until none starts below.
     rounds = 0
     # (A fold: auto that came on in the last relaxation has not held anything yet: one more, at least.)
-    while kind == "barrier" and options.repulsion > 0 and (state_rep["lowered"] or fold["pending"]) and rounds < BARRIER_ROUNDS:
+    while kind == "barrier" and options.repulsion > 0 and (state_rep["lowered"] or fold["at"] == fold["relaxations"]) and rounds < BARRIER_ROUNDS:
         if time.monotonic() > deadline or budget["left"] <= 0:
             break
         rounds += 1
@@ -527,13 +528,14 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     return emb
 
 
-def _tight_fold(x: np.ndarray, free: np.ndarray, gap: float, h: float, pair_distance) -> bool:
-    """Whether two ``free`` vertices from two edge lengths to the far pairs' exclusion apart on the surface
-    are closer in space than :data:`FOLD_AUTO` times that distance (``fold: auto``'s cue: the floor it would hold)."""
+def _tight_fold(x: np.ndarray, free: np.ndarray, gap: float, fold_min: float, pair_distance) -> bool:
+    """Whether two ``free`` vertices from ``fold_min`` to the far pairs' exclusion apart on the surface are
+    closer in space than :data:`FOLD_AUTO` times that distance (``fold: auto``'s cue: at 0.5, the check
+    stage's rule for far apart)."""
     exclusion = EXCLUSION_GAPS * gap
-    if len(free) < 2 or exclusion <= 2.0 * h:
+    if len(free) < 2 or exclusion <= fold_min:
         return False
-    pairs, apart = pairs_within(x, free, FOLD_AUTO * exclusion, 2.0 * h, pair_distance)
+    pairs, apart = pairs_within(x, free, FOLD_AUTO * exclusion, fold_min, pair_distance)
     near = apart < exclusion
     d = x[pairs[near, 0]] - x[pairs[near, 1]]
     return bool(np.any(np.einsum("ij,ij->i", d, d) < (FOLD_AUTO * apart[near]) ** 2))
