@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -141,6 +142,24 @@ def _slicer_cell(name: str, prints: Path, slicer: dict) -> str:
     return "not sliced"
 
 
+def table_rows(readme: Path) -> dict[str, str]:
+    """The gallery table's rows in ``readme``, by recipe name, in their order."""
+    text = readme.read_text() if readme.exists() else ""
+    if BEGIN not in text or END not in text:
+        return {}
+    out = {}
+    for line in text[text.index(BEGIN) : text.index(END)].splitlines():
+        m = re.match(r"\| !\[([^\]]+)\]", line)
+        if m:
+            out[m.group(1)] = line
+    return out
+
+
+def merge_rows(before: dict[str, str], fresh: dict[str, str]) -> list[str]:
+    """The table's rows with ``fresh`` ones in place of the rows they replace, new recipes last."""
+    return [fresh.get(name, line) for name, line in before.items()] + [line for name, line in fresh.items() if name not in before]
+
+
 def write_table(rows: list[str], readme: Path, header: str) -> None:
     text = readme.read_text()
     table = "\n".join(
@@ -207,7 +226,15 @@ def main(argv=None) -> int:
         print(line, flush=True)
         rows.append(line)
     total = printing
-    which = "" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)"
+    kept = ""
+    if args.names:
+        # only these recipes were asked for: the other rows stay as the last run left them
+        fresh = {r.stem: line for r, line in zip([r for r in recipes if (prints / r.stem / "report.json").exists()], rows)}
+        before = table_rows(prints / "README.md")
+        if before:
+            rows = merge_rows(before, fresh)
+            kept = f"; rows {', '.join(fresh)} now, the others from an earlier run"
+    which = ("" if len(rows) == total else f" (this table holds {len(rows)} of {total} recipes)") + kept
     sliced = ""
     if measured:
         saved = json.loads(SUPPORTS.read_text())
