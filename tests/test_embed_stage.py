@@ -103,3 +103,21 @@ def test_run_refuses_an_unusable_result():
     with pytest.raises(StageFailed) as err:
         stage.run(params, {"surface": mesh.to_artifact()}, Progress())
     assert "embed." in err.value.hint
+
+
+def test_settle_progress_says_how_far_the_energy_fell_over_the_window():
+    from fabkit.embedding.driver import _report_fn
+
+    rec, on = _Recorder(), {"settling": False}
+    report = _report_fn(rec, 0.0, lambda: None if on["settling"] else 1.0, lambda: on["settling"], window=100, every_s=0.0)
+    report(5, 2.0, 1e-3, 1e-2)
+    assert rec.lines[-1][1] == 1.0 and not rec.lines[-1][0].startswith("settling")
+    on["settling"] = True
+    for i in range(1, 301):
+        report(i, 1.0 + 1.0 / i, 1e-3, 1e-2)
+    text, fraction = rec.lines[-1]
+    # the fall over the last 100 iterations, from iteration 200 to 300: 1/200 - 1/300
+    assert text.startswith("settling: iter 300") and fraction is None
+    assert f", fell {1 / 200 - 1 / 300:.1e} in the last 100 " in text
+    report(1, 5.0, 1e-3, 1e-2)  # a new relaxation starts its count again
+    assert "fell" not in rec.lines[-1][0]

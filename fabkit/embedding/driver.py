@@ -7,6 +7,7 @@ stage's effective parameters (hyperbolic units unless a name says ``_mm``).
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
@@ -276,15 +277,33 @@ def _disk_to_uhp(w: np.ndarray) -> np.ndarray:
     return np.array([h.real, h.imag])
 
 
-def _report_fn(progress, t0: float, fraction: Callable[[], float | None]):
+def _report_fn(progress, t0: float, fraction: Callable[[], float | None], settling: Callable[[], bool], window: int, every_s: float = 0.2):
+    """The solvers' report: iterations, energy and residual; while settling, how far the energy fell over the window.
+
+    The settle ends when that fall is below ``settle_rtol`` of the energy's size; showing it tells a user
+    watching a long settle (minutes for a hung coral) that it is still going and slowing down.
+    """
     last = [0.0]
+    history: deque[tuple[int, float]] = deque()
 
     def report(i: int, e: float, rms: float, mx: float) -> None:
+        if progress is None:
+            return
+        if settling():
+            if history and i <= history[-1][0]:
+                history.clear()  # a new relaxation counts from 1 again
+            history.append((i, e))
+            while history[0][0] < i - window:
+                history.popleft()
         now = time.monotonic()
-        if progress is None or now - last[0] < 0.2:
+        if now - last[0] < every_s:
             return
         last[0] = now
-        progress.update(f"iter {i}  E {e:.3g}  rms {rms:.2e}  max {mx:.2e}  {now - t0:.0f} s", fraction=fraction())
+        tail = f"rms {rms:.2e}  max {mx:.2e}  {now - t0:.0f} s"
+        text = f"iter {i}  E {e:.3g}  {tail}"
+        if settling() and len(history) > 1:  # first what matters while settling (a narrow terminal cuts the line)
+            text = f"settling: iter {i}  E {e:.3g}, fell {history[0][1] - e:.1e} in the last {i - history[0][0]}  {tail}"
+        progress.update(text, fraction=fraction())
 
     return report
 
@@ -410,7 +429,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     minimise = SOLVERS[SOLVER_OF[options.solver]]
     budget = {"left": int(options.max_iterations), "used": 0}
     state: dict[str, float | None] = {"fraction": 0.0}
-    report = _report_fn(progress, t0, lambda: state["fraction"])
+    settling = {"on": False}
+    report = _report_fn(progress, t0, lambda: state["fraction"], lambda: settling["on"], int(options.settle_window))
 
     def relax(
         x: np.ndarray, placed: np.ndarray, free: np.ndarray, max_iterations: int | None = None, tighter: float = 1.0, settle: bool = False
@@ -440,6 +460,8 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
         stop = Stop(edges[emask], edge_rest[emask], tighter * options.rms, tighter * options.max, max(cap, 0), deadline)
         if settle:
             stop.settle, stop.settle_rtol, stop.settle_window = True, float(options.settle_rtol), int(options.settle_window)
+            # the sheet is placed: what is left has no known length (the status line says how the energy falls)
+            state["fraction"], settling["on"] = None, True
         # settling: L-BFGS from the projected Hessian bends and swings the whole sheet where plain L-BFGS
         # creeps (and where the Laplacian, which resists bending as much as stretching, takes ten times the steps)
         extra = {"precondition": "hessian"} if settle and SOLVER_OF[options.solver] == "lbfgs" else {}
