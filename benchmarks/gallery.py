@@ -1,7 +1,7 @@
 """Build the gallery and record it in prints/README.md.
 
     python benchmarks/gallery.py                  # build every recipe, slice, write the table
-    python benchmarks/gallery.py disk-r1 strip    # only these recipes
+    python benchmarks/gallery.py disk-r1 strip    # only these recipes' rows (the table keeps the others)
     python benchmarks/gallery.py --table-only     # rewrite the table from the last builds
 
 For each recipe: build it (the cache makes a rebuild cheap), slice the print
