@@ -214,7 +214,7 @@ def main(argv=None) -> int:
             if (prints / r.stem / f"{r.stem}.stl").exists():
                 res = slice_gallery_print(r.stem, args.timeout)
                 print(f"{r.stem}: PrusaSlicer {hours(res.get('time_s')) if res.get('ok') else res.get('error')}", flush=True)
-    rows = []
+    fresh: dict[str, str] = {}
     for r in recipes:
         if not (prints / r.stem / "report.json").exists():
             print(f"{r.stem}: no report (the build failed before validate)")
@@ -222,14 +222,13 @@ def main(argv=None) -> int:
         png = prints / r.stem / "print.png"
         if png.exists():
             thumbnail(png, ROOT / "docs" / "gallery" / f"{r.stem}.png")
-        line = row(r.stem, prints, stage_seconds(r, cache, prints), measured.get(r.stem))
-        print(line, flush=True)
-        rows.append(line)
+        fresh[r.stem] = row(r.stem, prints, stage_seconds(r, cache, prints), measured.get(r.stem))
+        print(fresh[r.stem], flush=True)
+    rows = list(fresh.values())
     total = printing
     kept = ""
     if args.names:
         # only these recipes were asked for: the other rows stay as the last run left them
-        fresh = {r.stem: line for r, line in zip([r for r in recipes if (prints / r.stem / "report.json").exists()], rows)}
         before = table_rows(prints / "README.md")
         if before:
             rows = merge_rows(before, fresh)
