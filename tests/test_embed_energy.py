@@ -83,6 +83,20 @@ def test_sum_of_terms_is_the_sum(mesh):
     np.testing.assert_allclose(grad, sum(t.value_grad(x)[1] for t in terms.values()))
 
 
+@pytest.mark.parametrize("scale", [1.0, 0.3])
+def test_the_value_alone_is_value_grads_value_to_the_bit(mesh, scale):
+    """The line search's trials take :meth:`Energy.value` and the accepted point ``value_grad``: the two must give
+    the same number, or an accepted trial's energy would not be the one L-BFGS goes on from (at 0.3 the crumpled
+    sheet is squeezed through the barrier's floors: infinite both ways)."""
+    terms = _terms(mesh)
+    x = scale * _config(mesh)
+    for name, term in terms.items():
+        assert Energy([term]).value(x) == term.value_grad(x)[0], name
+    both = Energy(list(terms.values()))
+    assert both.value(x) == both.value_grad(x)[0]
+    assert scale == 1.0 or both.value(x) == float("inf")
+
+
 def test_springs_vanish_at_rest_lengths(mesh):
     """A spring energy at the exact lengths is zero (use a flat Euclidean patch, which is exactly isometric)."""
     flat = generate(disk.Section(radius=1.0, curvature=0, edge_length=0.2))

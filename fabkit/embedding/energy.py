@@ -89,6 +89,10 @@ class Springs:
         d = x[self.i] - x[self.j]
         return np.sqrt(np.einsum("ij,ij->i", d, d))
 
+    def value(self, x: np.ndarray) -> float:
+        e = self.lengths(x) - self.rest
+        return 0.5 * dot(self.stiffness, e * e)
+
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         d = x[self.i] - x[self.j]
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
@@ -128,10 +132,13 @@ class Gravity:
     weight: np.ndarray
     name: str = "gravity"
 
+    def value(self, x: np.ndarray) -> float:
+        return dot(self.weight, np.ascontiguousarray(x[:, 2]))
+
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         g = np.zeros_like(x)
         g[:, 2] = self.weight
-        return dot(self.weight, np.ascontiguousarray(x[:, 2])), g
+        return self.value(x), g
 
 
 @dataclass
@@ -147,6 +154,10 @@ class Floor:
     z0: float
     weight: float = 1.0
     name: str = "floor"
+
+    def value(self, x: np.ndarray) -> float:
+        depth = np.maximum(self.z0 - x[:, 2], 0.0)
+        return 0.5 * self.weight * dot(depth, depth)
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         depth = np.maximum(self.z0 - x[:, 2], 0.0)
@@ -183,6 +194,15 @@ class Energy:
             grad += g
         self.magnitude = magnitude
         return total, grad
+
+    def value(self, x: np.ndarray) -> float:
+        """The energy alone, summed as :meth:`value_grad` sums it (the same number to the last bit): a line
+        search's trial points, most of them rejected, need no gradient. Terms without a ``value`` of their
+        own give ``value_grad``'s."""
+        total = 0.0
+        for term in self.terms:
+            total += term.value(x) if hasattr(term, "value") else term.value_grad(x)[0]
+        return total
 
     def max_step(self, x: np.ndarray, dx: np.ndarray, t_max: float = 1.0) -> float:
         """Largest ``t`` up to ``t_max`` for which the step from ``x`` to ``x + t dx`` is allowed: the least bound of
@@ -298,6 +318,11 @@ class Hinge:
     weight: float
     eps: float = 0.0
     name: str = "hinge"
+
+    def value(self, x: np.ndarray) -> float:
+        nrm = _unit_normals(x, self.faces, self.eps)[3]
+        diff = nrm[self.fa] - nrm[self.fb]
+        return 0.5 * self.weight * float(np.einsum("ij,ij->", diff, diff))
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         f = self.faces

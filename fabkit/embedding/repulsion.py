@@ -266,9 +266,12 @@ class BarrierRepulsion:
         self.width = float(width)
         self.shrink = float(shrink)
         self.reach = self.gap * (1.0 + self.width)
-        # A thin skin: with the far pairs at least two gaps apart on the surface, a smooth sheet's own
-        # pairs (about as far apart in space as on it) stay out of the list: it holds the close parts only.
-        self.skin = 0.4 * self.gap
+        # The list reaches 2.5 gaps: short of the far pairs' least distance on the surface (the driver's
+        # exclusion, 3 gaps), so a smooth sheet's own pairs (about as far apart in space as on it) stay out
+        # of it and it holds the close parts only. The skin of a gap lets a vertex move half a gap before
+        # the list is built again: a line search's long first trials then seldom rebuild it (a coral's
+        # settle: 1 101 rebuilds where a skin of 0.4 gaps made 3 328, and the same energies to the bit).
+        self.skin = 1.0 * self.gap
         self.rebuilds = 0
         self._n = len(x0)
         self._anchor = np.zeros((0, 3))  # set by the first rebuild, below
@@ -328,6 +331,17 @@ class BarrierRepulsion:
         band = self.width * m
         near = r < m + band
         return p[near], d[near], r[near], m[near], band[near]
+
+    def value(self, x: np.ndarray) -> float:
+        if self.weight == 0:
+            return 0.0
+        p, d, r, m, band = self._in_band(x)
+        if len(p) == 0:
+            return 0.0
+        if np.any(r <= m):
+            return float("inf")
+        s = (r - m) / band
+        return float(-self.weight * np.einsum("i,i->", (s - 1.0) ** 2, np.log(s)))
 
     def value_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         if self.weight == 0:

@@ -306,11 +306,14 @@ def lbfgs(
         accepted = False
         for _ in range(30):
             v_new = project(v + t * d)
-            f_new, g_new = fg(v_new)
+            x[free] = v_new.reshape(-1, 3)
+            f_new = energy.value(x)
             if np.isfinite(f_new) and f_new <= f + 1e-4 * t * slope:
                 accepted = True
                 break
             t *= 0.5
+        if accepted:
+            f_new, g_new = fg(v_new)
         if not accepted:
             x[free] = v.reshape(-1, 3)
             if S:
