@@ -10,7 +10,8 @@ The energy of positions ``x`` (n, 3), in hyperbolic units, is a sum of terms:
 * the repulsion terms of :mod:`fabkit.embedding.repulsion`.
 
 Pins are not a term: pinned vertices are left out of the solvers' variables.
-Every term has ``value_grad(x) -> (E, G)`` with ``G`` of the shape of ``x``;
+Every term has ``value_grad(x) -> (E, G)`` with ``G`` of the shape of ``x``,
+and the cheap ones a ``value(x) -> E`` that gives the same number;
 :class:`Energy` adds them up.
 """
 

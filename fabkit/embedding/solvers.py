@@ -228,7 +228,9 @@ def lbfgs(
     A numpy implementation (two-loop recursion, O(memory * n) per
     iteration): on these meshes scipy's L-BFGS-B spends more time in its own
     bookkeeping than in the energy. The floor is kept by projecting every
-    trial point onto ``z >= floor_z``.
+    trial point onto ``z >= floor_z``. Trial points are valued on the energy
+    alone (:meth:`~fabkit.embedding.energy.Energy.value`); the gradient is
+    taken at the point the line search accepts.
 
     Parameters
     ----------
