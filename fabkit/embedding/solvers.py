@@ -228,9 +228,11 @@ def lbfgs(
     A numpy implementation (two-loop recursion, O(memory * n) per
     iteration): on these meshes scipy's L-BFGS-B spends more time in its own
     bookkeeping than in the energy. The floor is kept by projecting every
-    trial point onto ``z >= floor_z``. Trial points are valued on the energy
-    alone (:meth:`~fabkit.embedding.energy.Energy.value`); the gradient is
-    taken at the point the line search accepts.
+    trial point onto ``z >= floor_z``. While the line search backtracks, its
+    trial points are valued on the energy alone
+    (:meth:`~fabkit.embedding.energy.Energy.value`) and the gradient is taken
+    at the point it accepts; after a step taken as proposed, the next step's
+    first trial gets both at once.
 
     Parameters
     ----------
@@ -286,6 +288,7 @@ def lbfgs(
     reason = "max_iterations"
     it = 0
     fails = 0
+    took_first = True
     best, best_it = rms, 0
     energies = [f]
     while it < stop.max_iterations:
@@ -306,16 +309,24 @@ def lbfgs(
             here[free], step[free] = v.reshape(-1, 3), d.reshape(-1, 3)
             t = min(t, 0.9 * energy.max_step(here, step, t))
         accepted = False
-        for _ in range(30):
+        both: tuple[float, np.ndarray] | None = None
+        for trial in range(30):
             v_new = project(v + t * d)
-            x[free] = v_new.reshape(-1, 3)
-            f_new = energy.value(x)
+            if trial == 0 and took_first:
+                # the last step was taken as proposed, so this one likely is too: value and gradient at once
+                both = fg(v_new)
+                f_new = both[0]
+            else:
+                # backtracking: most of these trials are rejected, and need no gradient
+                x[free] = v_new.reshape(-1, 3)
+                f_new, both = energy.value(x), None
             if np.isfinite(f_new) and f_new <= f + 1e-4 * t * slope:
                 accepted = True
                 break
             t *= 0.5
         if accepted:
-            f_new, g_new = fg(v_new)
+            took_first = trial == 0
+            f_new, g_new = both if both is not None else fg(v_new)
         if not accepted:
             x[free] = v.reshape(-1, 3)
             if S:
