@@ -268,6 +268,10 @@ def lbfgs(
         e, g = energy.value_grad(x)
         return e, g[free].ravel()
 
+    def f_only(v: np.ndarray) -> float:
+        x[free] = v.reshape(-1, 3)
+        return energy.value(x)
+
     def project(v: np.ndarray) -> np.ndarray:
         if floor_z is not None:
             z = v[2::3]
@@ -318,15 +322,11 @@ def lbfgs(
                 f_new = both[0]
             else:
                 # backtracking: most of these trials are rejected, and need no gradient
-                x[free] = v_new.reshape(-1, 3)
-                f_new, both = energy.value(x), None
+                f_new, both = f_only(v_new), None
             if np.isfinite(f_new) and f_new <= f + 1e-4 * t * slope:
                 accepted = True
                 break
             t *= 0.5
-        if accepted:
-            took_first = trial == 0
-            f_new, g_new = both if both is not None else fg(v_new)
         if not accepted:
             x[free] = v.reshape(-1, 3)
             if S:
@@ -337,6 +337,8 @@ def lbfgs(
                     continue
             reason = "stalled"
             break
+        took_first = trial == 0
+        f_new, g_new = both if both is not None else fg(v_new)
         s_, y_ = v_new - v, g_new - g
         sy = dot(s_, y_)
         if sy > 1e-12 * np.sqrt(dot(s_, s_) * dot(y_, y_)):
