@@ -219,6 +219,27 @@ def test_section_refuses_bad_values():
     assert stage.Section(orient=[0, 90, 0]).orient == [0.0, 90.0, 0.0]
 
 
+@pytest.mark.parametrize(
+    "settings, expected",
+    [
+        ({}, 45.0),  # fdm's limit
+        ({"validate": {"printer": {"profile": "resin"}}}, 30.0),  # resin's: validate checks at 30
+        ({"validate": {"printer": {"overhang_deg": 55}}}, 55.0),  # an overridden printer limit
+        ({"validate": {"printer": {"profile": "resin"}}, "support": {"overhang_deg": 40}}, 40.0),  # the recipe's own
+    ],
+)
+def test_supports_hold_what_validate_calls_an_overhang(settings, expected):
+    from fabkit.recipe import load_recipe
+    from fabkit.stages import validate
+
+    data = {"name": "t", "surface": {"kind": "disk", "radius": 1, "edge_length": 0.2}, **settings}
+    recipe = load_recipe(None, data=data)
+    assert stage.params(recipe)["overhang_deg"] == expected
+    assert validate.params(recipe)["handoff_overhang_deg"] is None
+    slicer = load_recipe(None, overrides=["support.supports=slicer"], data=data)
+    assert validate.params(slicer)["handoff_overhang_deg"] == expected
+
+
 def test_open_mesh_is_refused():
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2]])  # one face missing
@@ -511,7 +532,7 @@ def test_validate_finds_nothing_hanging_free(base):
 
 
 def test_recipe_section_round_trips_through_the_loader():
-    """A recipe's support section, as YAML gives it, reaches the stage unchanged."""
+    """A recipe's support section, as YAML gives it, reaches the stage unchanged (its overhang limit resolved)."""
     import json
 
     from fabkit.errors import RecipeError
@@ -521,7 +542,8 @@ def test_recipe_section_round_trips_through_the_loader():
     recipe = load_recipe(None, data=data)
     params = json.loads(json.dumps(stage.params(recipe)))
     assert params["orient"] == [0.0, 90.0, 0.0] and params["base"] == "rim" and params["supports"] == "auto"
-    assert stage.Section(**params) == recipe.support
+    assert recipe.support.overhang_deg is None and params["overhang_deg"] == 45.0
+    assert stage.Section(**params) == recipe.support.model_copy(update={"overhang_deg": 45.0})
     with pytest.raises(RecipeError, match="support.base"):
         load_recipe(None, data={**data, "support": {"base": "raft"}})
     recipe = load_recipe(None, data=data, overrides=["support.orient=none"])

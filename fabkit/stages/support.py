@@ -14,11 +14,12 @@ too, with nothing switched on (switch them on there).
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Optional, Union
 
 from pydantic import Field
 
 from fabkit.artifact import Artifact
+from fabkit.constants import PRINTER_PROFILES
 from fabkit.schema import SectionModel, derive
 
 VERSION = 19
@@ -69,8 +70,12 @@ class Section(SectionModel):
         "the slicer's own supports on (organic, threshold 90 - overhang_deg from the horizontal, validate.printer's "
         "layer height; the STL carries no settings); 'none': the bare model, supports left to the slicer",
     )
-    overhang_deg: float = Field(
-        45.0, ge=0, lt=90, description="faces leaning further than this from the vertical, facing down, need support, degrees"
+    overhang_deg: Optional[float] = Field(
+        None,
+        ge=0,
+        lt=90,
+        description="faces leaning further than this from the vertical, facing down, need support, degrees; default: "
+        "the overhang limit validate checks against (validate.printer: 45 for fdm, 30 for resin)",
     )
     tip_mm: float = Field(0.6, gt=0, le=5, description="diameter of a support's tip where it touches the model, mm")
     branch_mm: float = Field(
@@ -94,13 +99,33 @@ class Section(SectionModel):
     max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 
 
+def overhang_limit(recipe) -> float:
+    """Degrees from the vertical beyond which the supports hold a downward face.
+
+    The recipe's ``support.overhang_deg``, or else the limit the validate
+    stage checks the print against (its printer profile's, or
+    ``validate.printer.overhang_deg``), so that the supports hold what
+    validate would call an overhang.
+    """
+    own = getattr(getattr(recipe, "support", None), "overhang_deg", None)
+    if own is not None:
+        return float(own)
+    printer = getattr(getattr(recipe, "validate", None), "printer", None)
+    if printer is not None and printer.overhang_deg is not None:
+        return float(printer.overhang_deg)
+    profile = printer.profile if printer is not None else "fdm"
+    return float(PRINTER_PROFILES[profile]["overhang_deg"])
+
+
 def params(recipe) -> dict:
     """The support section, as the cache key and :func:`run` read it.
 
     A printable embedding (``embed.printable``) was grown upright, its walls
-    within the overhang limit that way up: ``orient: auto`` keeps it so.
+    within the overhang limit that way up: ``orient: auto`` keeps it so. The
+    overhang limit is resolved (:func:`overhang_limit`).
     """
     out = recipe.support.model_dump(mode="json")
+    out["overhang_deg"] = overhang_limit(recipe)
     embed = getattr(recipe, "embed", None)
     if out["orient"] == "auto" and float(getattr(embed, "printable", 0.0) or 0.0) > 0:
         out["orient"] = "none"
@@ -116,6 +141,8 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     from fabkit.mesh import Solid
 
     p = Section(**params) if not isinstance(params, Section) else params
+    if p.overhang_deg is None:  # a section that did not come through params(): no printer named, fdm's limit
+        p = p.model_copy(update={"overhang_deg": float(PRINTER_PROFILES["fdm"]["overhang_deg"])})
     orient = p.orient if isinstance(p.orient, str) else tuple(float(a) for a in p.orient)
     options = derive(
         StandOptions,

@@ -15,6 +15,7 @@ from pydantic import Field
 from fabkit.artifact import Artifact
 from fabkit.constants import MATERIALS
 from fabkit.schema import SectionModel
+from fabkit.stages.support import overhang_limit
 
 VERSION = 8
 
@@ -69,7 +70,7 @@ def params(recipe) -> dict:
     out["support_reach_mm"] = float(reach) if reach is not None else None
     supports = getattr(support, "supports", None)
     out["supports_in_slicer"] = supports in ("slicer", "none")
-    out["handoff_overhang_deg"] = float(support.overhang_deg) if supports == "slicer" else None  # type: ignore[union-attr]  # "slicer" only from a support section
+    out["handoff_overhang_deg"] = overhang_limit(recipe) if supports == "slicer" else None
     if support is not None:  # so that a hint never proposes what the recipe already says
         out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
     return out
