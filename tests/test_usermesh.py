@@ -187,6 +187,58 @@ def test_broken_meshes_are_refused_by_name(tmp_path, case):
     assert surfaces.estimate_faces(usermesh.Section(path=str(path))) == 0 or case in ("outside", "coincident", "flat-face", "folded")
 
 
+def test_an_obj_with_uv_seams_stays_one_sheet(tmp_path):
+    """Texture coordinates that differ across an edge (a UV seam) do not cut the surface there."""
+    xy = [[0, 0], [0.3, 0], [0.3, 0.3], [0, 0.3]]
+    text = "".join(f"v {x} {y} 0\n" for x, y in xy) + "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\nvn 0 0 1\n"
+    text += "f 1/1/1 2/2/1 3/3/1\nf 1/5/1 3/5/1 4/4/1\n"  # vertices 1 and 3 take other texture coordinates in the second face
+    (tmp_path / "seam.obj").write_text(text)
+    mesh = usermesh.generate(usermesh.Section(path=str(tmp_path / "seam.obj")))
+    assert len(mesh.uv) == 4 and len(mesh.faces) == 2
+    assert (mesh.spring_kind == BEND).sum() == 1  # the diagonal is shared: one hinge across it
+
+
+def test_obj_reader_reads_what_exporters_write(tmp_path):
+    """Blender-style files: relative corners, v/vt/vn corners, polygons as fans, a material library that is not there."""
+    from fabkit.io.obj import read_obj
+
+    text = "# exported\nmtllib missing.mtl\no Plane\nv -0.3 -0.3 0\nv 0.3 -0.3 0\nv 0.3 0.3 0 1.0\nv -0.3 0.3 0 0.5 0.5 0.5\n"
+    text += "vt 0 0\nvn 0 0 1\nusemtl Material\ns 0\nf -4/1/1 -3/1/1 -2/1/1 \\\n -1/1/1\nl 1 3\n"
+    (tmp_path / "plane.obj").write_text(text)
+    vertices, faces = read_obj(tmp_path / "plane.obj")
+    assert vertices.shape == (4, 3) and vertices[3].tolist() == [-0.3, 0.3, 0.0]
+    assert faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+    mesh = usermesh.generate(usermesh.Section(path=str(tmp_path / "plane.obj")))
+    assert len(mesh.faces) == 2 and (mesh.spring_kind == BEND).sum() == 1
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("v 0 0 0\nv 1 0\n", "line 2: a vertex needs three numbers"),
+        ("v 0 0 0\nv 0.1 0 0\nf 1 2\n", "line 3: a face needs at least three corners"),
+        ("v 0 0 0\nv 0.1 0 0\nf 1 2 3\nv 0 0.1 0\n", "line 3: face corner '3' names no vertex .the file has 2 before this line"),
+        ("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 x\n", "line 4: a face corner must start with a vertex number, got 'x'"),
+        ("v 0 0 0\nf 0 1 2\n", "line 2: face corner '0' names no vertex"),
+    ],
+)
+def test_a_malformed_obj_line_is_named(tmp_path, text, words):
+    (tmp_path / "bad.obj").write_text(text)
+    with pytest.raises(StageFailed, match=words) as info:
+        usermesh.generate(usermesh.Section(path=str(tmp_path / "bad.obj")))
+    assert str(info.value).startswith("bad.obj: cannot read the file as a mesh (line ")
+
+
+def test_a_bad_vertex_is_named_as_the_file_numbers_it(tmp_path):
+    """OBJ counts vertices from 1, PLY from 0; a vertex no face uses does not shift the count."""
+    xy = [[0.5, 0.5], [0, 0], [1.2, 0], [0, 0.3]]  # the first is unused, the third outside the disk
+    faces = [[1, 2, 3]]
+    with pytest.raises(StageFailed, match=r"first: vertex 3 at \(1.2, 0\)"):
+        usermesh.generate(usermesh.Section(path=str(write_obj(tmp_path / "m.obj", xy, faces))))
+    with pytest.raises(StageFailed, match=r"first: vertex 2 at \(1.2, 0\)"):
+        usermesh.generate(usermesh.Section(path=str(write_ply(tmp_path / "m.ply", xy, faces))))
+
+
 def test_file_problems_are_named(tmp_path):
     with pytest.raises(RecipeError, match="surface.path: is required"):
         usermesh.generate(usermesh.Section())

@@ -19,7 +19,7 @@ from pydantic import Field, TypeAdapter
 
 from fabkit.surfaces import generate, kind_module, section_types
 
-VERSION = 1
+VERSION = 2
 
 _TYPES = section_types()
 

@@ -35,6 +35,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from fabkit.errors import RecipeError, StageFailed
+from fabkit.io.obj import ObjError, read_obj
 from fabkit.surfaces._common import MODEL_OF_CURVATURE, CommonSection
 from fabkit.surfaces._usermesh_checks import check_domain, check_faces, check_oriented, check_topology, fail
 
@@ -54,7 +55,8 @@ class Section(CommonSection):
 
     kind: Literal["mesh"] = Field(default="mesh", description="a user's own triangle mesh file")
     path: str | None = Field(
-        default=None, description="OBJ, PLY or OFF file (required); a relative path is read from the recipe's folder"
+        default=None, description="OBJ, PLY or OFF file (required; an OBJ's v and f lines are read, its texture coordinates, normals and "
+        "materials ignored, polygons split into fans); a relative path is read from the recipe's folder"
     )
     model: Literal["poincare_disk", "upper_half_plane", "euclidean_plane", "sphere_stereographic"] | None = Field(
         default=None,
@@ -135,31 +137,41 @@ class _Input:
     faces: np.ndarray  # (m, 3) int64
     edge_lengths: dict | None  # sorted (i, j) -> length, lengths: file
     unused: int
+    number: np.ndarray  # (n,) int64, each vertex's number in the file (from 1 in an OBJ, from 0 in a PLY or OFF)
 
 
 def _load(section: Section, base_dir=None) -> _Input:
-    import trimesh
-
     path = resolve_path(section, base_dir)
-    try:
-        loaded = trimesh.load(str(path), process=False, force="mesh")
-    except Exception as exc:  # trimesh raises many types for malformed files
-        raise StageFailed(f"{path.name}: cannot read the file as a mesh ({type(exc).__name__}: {exc})", hint="surface.path") from None
-    faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
-    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
+    obj = path.suffix.lower() == ".obj"
+    loaded = None
+    if obj:  # its vertices as its v lines list them (fabkit.io.obj says why not trimesh)
+        try:
+            vertices, faces = read_obj(path)
+        except (ObjError, OSError) as exc:
+            raise StageFailed(f"{path.name}: cannot read the file as a mesh ({exc})", hint="surface.path") from None
+    else:
+        import trimesh
+
+        try:
+            loaded = trimesh.load(str(path), process=False, force="mesh")
+        except Exception as exc:  # trimesh raises many types for malformed files
+            raise StageFailed(f"{path.name}: cannot read the file as a mesh ({type(exc).__name__}: {exc})", hint="surface.path") from None
+        faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+        vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=np.float64)
     if len(faces) == 0:
         raise fail(path, "the file holds no triangles")
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise fail(path, f"a face refers to vertex {int(faces.max())}, but there are {len(vertices)} vertices")
+        raise fail(path, f"a face refers to vertex {int(faces.max()) + obj}, but there are {len(vertices)} vertices")
     bad = ~np.isfinite(vertices).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise fail(path, f"{int(bad.sum())} vertices have NaN or infinite coordinates (first: vertex {i}, {vertices[i].tolist()})")
+        raise fail(path, f"{int(bad.sum())} vertices have NaN or infinite coordinates (first: vertex {i + obj}, {vertices[i].tolist()})")
     edge_lengths = None
     if section.lengths == "file":
         edge_lengths = _file_lengths(path, loaded, section.length_property)
     # drop vertices no face uses
     used = np.unique(faces)
+    number = used + int(obj)
     unused = len(vertices) - len(used)
     if unused:
         remap = -np.ones(len(vertices), np.int64)
@@ -171,9 +183,9 @@ def _load(section: Section, base_dir=None) -> _Input:
                 tuple(sorted((int(remap[a]), int(remap[b])))): v for (a, b), v in edge_lengths.items() if remap[a] >= 0 and remap[b] >= 0
             }
     z = vertices[:, 0] + 1j * vertices[:, 1]
-    check_topology(path, faces)
-    check_domain(path, z, model_of(section))
-    return _Input(path, z, faces, edge_lengths, int(unused))
+    check_topology(path, faces, number)
+    check_domain(path, z, model_of(section), number)
+    return _Input(path, z, faces, edge_lengths, int(unused), number)
 
 
 def _file_lengths(path: Path, loaded, prop: str) -> dict:
@@ -305,7 +317,7 @@ def _face_sides(inp: _Input) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         out.append(vals)
     if missing:
         missing = sorted(set(missing))
-        raise fail(inp.path, f"{len(missing)} mesh edges have no length in the PLY edge element (first: edge {missing[0][0]}-{missing[0][1]})")
+        raise fail(inp.path, f"{len(missing)} mesh edges have no length in the PLY edge element (first: edge {inp.number[missing[0][0]]}-{inp.number[missing[0][1]]})")
     return out[0], out[1], out[2]
 
 
@@ -354,7 +366,7 @@ def generate(section: Section, base_dir=None):
     model = model_of(section)
     K = int(section.curvature)
     z, faces = inp.z, inp.faces
-    check_faces(inp.path, model, K, z, faces)
+    check_faces(inp.path, model, K, z, faces, inp.number)
     digest = hashlib.sha256(inp.path.read_bytes()).hexdigest()
     extra = {"kind": KIND, "source": inp.path.name, "source_sha256": digest, "unused_vertices": inp.unused, "lengths": section.lengths}
     if section.lengths == "file":
@@ -420,14 +432,14 @@ def _with_file_lengths(section: Section, inp: _Input, extra: dict):
     flip = ((b - a) * np.conj(c - a)).imag > 0
     faces[flip] = faces[flip][:, [0, 2, 1]]
     check_oriented(inp.path, faces)
-    inp = _Input(inp.path, z, faces, inp.edge_lengths, inp.unused)
+    inp = _Input(inp.path, z, faces, inp.edge_lengths, inp.unused, inp.number)
     la, lb, lc = _face_sides(inp)
     # the triangle inequality (and, on the unit sphere, perimeter below 2 pi)
     s = np.stack([la, lb, lc], -1)
     bad = (2 * s.max(axis=1) >= s.sum(axis=1)) | ((K > 0) & (s.sum(axis=1) >= 2 * np.pi))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise fail(inp.path, f"{int(bad.sum())} faces have side lengths that make no triangle (first: face {i}, sides {s[i].round(6).tolist()})")
+        raise fail(inp.path, f"{int(bad.sum())} faces have side lengths that make no triangle (first: the face on vertices {inp.number[faces[i]].tolist()}, sides {s[i].round(6).tolist()})")
     edges, _, edge_of_he = unique_edges(faces)
     counts = np.bincount(edge_of_he, minlength=len(edges))
     le = np.array([inp.edge_lengths[(int(i), int(j))] for i, j in edges])  # type: ignore[index]  # lengths: file
