@@ -18,6 +18,7 @@ CASES = {
     "237-depth": dict(pattern="2,3,7", depth=2, edge_length=0.06),
     "237-radius": dict(pattern="2,3,7", radius=1.5, edge_length=0.1),
     "235": dict(pattern="2,3,5", curvature=1, edge_length=0.1),
+    "225": dict(pattern="2,2,5", curvature=1, edge_length=0.15),  # tiles from pole to equator: the chart spaces their edges' points unevenly
     "236": dict(pattern="2,3,6", curvature=0, depth=3, edge_length=0.08),
 }
 

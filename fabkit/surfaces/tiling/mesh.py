@@ -132,7 +132,12 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
         A, B = kb[i], kb[(i + 1) % n]
         d = B - A
         normal = np.array([d[1], -d[0]]) / np.hypot(*d)  # outward for a counter-clockwise polygon
+        # spaced by index (the meshes fabkit has always made), unless the chart spaces the points so
+        # unevenly that this bends inward (the long edges of 2,2,n's tiles): then by the position along
+        # the chord, which puts them on a parabola
         t = np.arange(1, len(run) + 1) / (len(run) + 1)
+        if not _bulges_out(A, B, kb[run] + (_BULGE * scale * t * (1 - t))[:, None] * normal):
+            t = (kb[run] - A) @ d / (d @ d)
         kb_bulged[run] += (_BULGE * scale * t * (1 - t))[:, None] * normal
     lines = [space.line(loc[i], loc[(i + 1) % n]) for i in range(n)]
     # interior lattice in normal coordinates
@@ -240,6 +245,13 @@ def _neighbour_mean(faces: np.ndarray, pos: np.ndarray) -> np.ndarray:
     np.add.at(s, e[:, 1], pos[e[:, 0]])
     deg = np.bincount(e.ravel(), minlength=n)
     return s / np.maximum(deg, 1)[:, None]
+
+
+def _bulges_out(A: np.ndarray, B: np.ndarray, run: np.ndarray) -> bool:
+    """The path A, run..., B turns left at every point (outward, for a counter-clockwise polygon)."""
+    P = np.concatenate([A[None], run, B[None]])
+    d = np.diff(P, axis=0)
+    return bool(np.all(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0] > 0))
 
 
 def _signed_area2(k: np.ndarray, faces: np.ndarray) -> np.ndarray:
