@@ -40,3 +40,20 @@ def test_tiny_pseudosphere_thickens_to_a_valid_solid(tiny_recipe, tmp_path):
     assert inspect_solid(simplified.vertices, simplified.faces).ok
     assert simplified.info["faces"] <= 20000
     assert np.all(np.isin(np.unique(simplified.face_labels), np.unique(solid.face_labels)))
+
+
+def test_a_solid_print_of_the_whole_sphere_is_refused_when_the_recipe_is_loaded():
+    """Tiles covering the sphere thicken into a hollow ball of two bodies: said at once, not after the embedding."""
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    ball = {"surface": {"kind": "tiling", "pattern": "soccer", "curvature": 1}}
+    with pytest.raises(RecipeError, match=r"surface.depth: null \(and no radius\): the tiles cover the whole sphere"):
+        load_recipe(None, data=ball)
+    dihedral = {"surface": {"kind": "tiling", "pattern": "2,2,5", "curvature": 1, "depth": 2}}
+    with pytest.raises(RecipeError, match="surface.depth: 2: the tiles cover the whole sphere"):
+        load_recipe(None, data=dihedral)
+    # what a closed surface can make: a cap, its wire model, its paper template
+    load_recipe(None, data={"surface": {**ball["surface"], "depth": 3}})
+    load_recipe(None, data={**ball, "thicken": {"mode": "lattice"}})
+    load_recipe(None, data={**ball, "make": ["paper"]})

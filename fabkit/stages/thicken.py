@@ -82,7 +82,12 @@ def params(recipe) -> dict:
 
 
 def check_recipe(recipe, source: str) -> None:
-    """Refuse, when the recipe is loaded, what only a tiling can do: ``mode: lattice`` and ``emboss: true``.
+    """Refuse, when the recipe is loaded, what only a tiling can do: ``mode: lattice`` and ``emboss: true``;
+    and a solid print of tiles that cover the whole sphere, before minutes of embedding.
+
+    A closed surface thickens into two walls around a sealed void, which is
+    not one printable body; its wire model (``mode: lattice``) and its paper
+    template are.
 
     Raises
     ------
@@ -92,6 +97,19 @@ def check_recipe(recipe, source: str) -> None:
     from fabkit.errors import RecipeError
 
     if _is_tiling(recipe):
+        section = recipe.surface
+        if "print" in recipe.make and recipe.thicken.mode == "solid" and int(section.curvature) == 1:
+            from fabkit.surfaces.tiling import patch
+
+            if patch(section).closed:
+                given = f"{section.depth}" if section.depth is not None else "null (and no radius)"
+                raise RecipeError(
+                    source,
+                    "surface.depth",
+                    f"{given}: the tiles cover the whole sphere, whose solid print would be a hollow ball (two walls around "
+                    "a sealed void), not one body; expected a cap: fewer layers or a surface.radius (recipes/soccer-spherical.yaml: "
+                    "depth 3, the upper half), or thicken.mode: lattice, or make: [paper]",
+                )
         return
     kind = getattr(recipe.surface, "kind", None)
     if recipe.thicken.mode == "lattice":
