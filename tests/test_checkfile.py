@@ -79,7 +79,7 @@ def test_missing_file_raises_input_error(tmp_path):
 
 def test_printer_overrides_reach_the_checks(tmp_path):
     path = write(tmp_path, "wall.stl", S.thin_wall(wall=0.3))
-    report = check_file(path, printer={"min_wall_mm": 0.25, "nozzle_mm": 0.1})
+    report = check_file(path, printer={"min_wall_mm": 0.25, "nozzle_mm": 0.1, "layer_mm": 0.05})
     th = {c["name"]: c for c in report["checks"]}["thickness"]
     assert th["status"] == "pass" and report["printer"]["min_wall_mm"] == 0.25
     with pytest.raises(RecipeError, match="--set: wall: unknown printer setting"):

@@ -187,6 +187,13 @@ def test_printer_overrides_are_validated():
         resolve_printer("sls")
     with pytest.raises(RecipeError, match="unknown material"):
         resolve_material("wood")
+    # an FDM layer up to 0.8 of the nozzle; the fabkit estimate's line spacing stays positive
+    assert resolve_printer("fdm", {"layer_mm": 0.32})["layer_mm"] == 0.32
+    with pytest.raises(RecipeError, match=r"layer_mm: 1: expected at most 0.8 of the nozzle's 0.4 mm \(0.32 mm\)"):
+        resolve_printer("fdm", {"layer_mm": 1.0})
+    with pytest.raises(RecipeError, match="layer_mm: 0.5: expected at most 0.8 of the nozzle's 0.6 mm"):
+        resolve_printer("fdm", {"layer_mm": 0.5, "nozzle_mm": 0.6})
+    assert resolve_printer("fdm", {"layer_mm": 0.45, "nozzle_mm": 0.6})["layer_mm"] == 0.45
 
 
 def test_checks_do_not_mutate_their_input():

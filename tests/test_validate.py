@@ -291,3 +291,29 @@ def test_every_recipe_key_a_hint_names_exists():
         for part in path:
             assert part in model.model_fields, f"{key}: no {part!r} in {model.__name__}"
             model = model.model_fields[part].annotation
+
+
+def test_printer_limits_that_contradict_each_other_are_refused_when_the_recipe_is_loaded():
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    data = {"surface": {"kind": "disk", "radius": 1, "edge_length": 0.2}, "validate": {"printer": {"layer_mm": 1.0}}}
+    with pytest.raises(RecipeError, match=r"^<recipe>: validate.printer.layer_mm: 1: expected at most 0.8 of the nozzle's 0.4 mm"):
+        load_recipe(None, data=data)
+    load_recipe(None, data={**data, "validate": {"printer": {"layer_mm": 1.0, "nozzle_mm": 1.4}}})
+    load_recipe(None, data={**data, "make": ["paper"]})  # no print, no printer
+
+
+def test_the_overhang_hint_names_a_support_limit_beyond_the_printers():
+    from fabkit.recipe import load_recipe
+    from fabkit.report.validate import hint_for
+    from fabkit.stages import validate
+
+    data = {"surface": {"kind": "disk", "radius": 1, "edge_length": 0.2}, "support": {"overhang_deg": 80}}
+    settings = validate.params(load_recipe(None, data=data))["support_settings"]
+    hint = hint_for("overhang", settings, printer_overhang_deg=45.0)
+    assert hint.startswith("support.overhang_deg is 80, beyond the printer's 45 deg")
+    assert "support.spacing_mm" in hint  # the other ways stay
+    assert not hint_for("overhang", settings, printer_overhang_deg=85.0).startswith("support.overhang_deg")
+    default = validate.params(load_recipe(None, data={"surface": data["surface"]}))["support_settings"]
+    assert "overhang_deg" not in default  # a recipe that follows the printer: the same settings as before

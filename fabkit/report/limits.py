@@ -53,6 +53,10 @@ THICKNESS_SAMPLES = 4000
 #: The centre of mass closer than this (mm) to the edge of the bed contact warns.
 STABILITY_MARGIN_MM = 1.0
 
+#: An FDM layer thicker than this fraction of the nozzle diameter is refused (slicers stop at
+#: about three quarters: the nozzle must press each line onto the one below).
+MAX_LAYER_OF_NOZZLE = 0.8
+
 PRINTER_KEYS = ("bed_mm", "nozzle_mm", "layer_mm", "min_wall_mm", "overhang_deg")
 
 
@@ -97,6 +101,13 @@ def resolve_printer(profile: str = "fdm", overrides: dict | None = None, source:
         if not (_finite(out[key]) and out[key] > 0):
             raise RecipeError(source, key, f"expected a finite positive length in mm, got {_shown(out[key])}")
         out[key] = float(out[key])
+    if profile == "fdm" and out["layer_mm"] > MAX_LAYER_OF_NOZZLE * out["nozzle_mm"]:
+        raise RecipeError(
+            source,
+            "layer_mm",
+            f"{out['layer_mm']:g}: expected at most {MAX_LAYER_OF_NOZZLE:g} of the nozzle's {out['nozzle_mm']:g} mm "
+            f"({MAX_LAYER_OF_NOZZLE * out['nozzle_mm']:.3g} mm): a thicker layer is not pressed onto the one below",
+        )
     if not (_finite(out["overhang_deg"]) and 0 < out["overhang_deg"] < 90):
         raise RecipeError(source, "overhang_deg", f"expected an angle from vertical in (0, 90) degrees, got {_shown(out['overhang_deg'])}")
     out["overhang_deg"] = float(out["overhang_deg"])

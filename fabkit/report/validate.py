@@ -54,10 +54,21 @@ _ALREADY = {
 }
 
 
-def hint_for(name: str, settings: dict | None = None) -> str | None:
-    """The hint of a check that does not pass: its alternatives joined, less those the recipe already has."""
+def hint_for(name: str, settings: dict | None = None, printer_overhang_deg: float | None = None) -> str | None:
+    """The hint of a check that does not pass: its alternatives joined, less those the recipe already has.
+
+    A recipe whose ``support.overhang_deg`` leans further than the printer's
+    limit has its supports planned for overhangs the check calls unheld: the
+    overhang hint says that first.
+    """
     settings = settings or {}
     alternatives = []
+    own = settings.get("overhang_deg")
+    if name == "overhang" and own is not None and printer_overhang_deg is not None and own > printer_overhang_deg:
+        alternatives.append(
+            f"support.overhang_deg is {own:g}, beyond the printer's {printer_overhang_deg:g} deg: lower it, or leave it out "
+            "to follow validate.printer"
+        )
     for key, text in RECIPE_HINTS.get(name, []):
         test = _ALREADY.get(key)
         if settings and test is not None and test(settings):
@@ -68,17 +79,19 @@ def hint_for(name: str, settings: dict | None = None) -> str | None:
     return ", or ".join(alternatives) or None
 
 
-def add_hints(checks: list[dict], settings: dict | None = None) -> None:
+def add_hints(checks: list[dict], settings: dict | None = None, printer_overhang_deg: float | None = None) -> None:
     """Give every check that does not pass the recipe keys that help (``hint``), leaving out what ``settings`` already has.
 
     A check that named its own hint (the slicer's, when it ran out of time) keeps it.
 
     ``settings``: the support section's ``supports``, ``orient``, ``spacing_mm``
-    and ``base``, where the print came from a recipe.
+    and ``base``, where the print came from a recipe, and ``overhang_deg``
+    where the recipe sets one; ``printer_overhang_deg``: the limit the
+    overhang check applied.
     """
     for c in checks:
         if c["status"] != "pass" and c["name"] in RECIPE_HINTS and not c["message"].startswith("not checked") and "hint" not in c:
-            hint = hint_for(c["name"], settings)
+            hint = hint_for(c["name"], settings, printer_overhang_deg)
             if hint:
                 c["hint"] = hint
 
@@ -200,7 +213,7 @@ def validate(
         found, surface, embed, res = _fidelity(inputs)
         checks.append(found.entry)
     ok = all(c["status"] != "fail" for c in checks)
-    add_hints(checks, support_settings)
+    add_hints(checks, support_settings, printer["overhang_deg"])
 
     mat_info: dict[str, Any] = dict(material)
     for c in checks:

@@ -73,7 +73,30 @@ def params(recipe) -> dict:
     out["handoff_overhang_deg"] = overhang_limit(recipe) if supports == "slicer" else None
     if support is not None:  # so that a hint never proposes what the recipe already says
         out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
+        own = getattr(support, "overhang_deg", None)
+        if own is not None:  # the recipe's own limit, which may lean beyond the printer's
+            out["support_settings"]["overhang_deg"] = float(own)
     return out
+
+
+def check_recipe(recipe, source: str) -> None:
+    """Refuse, when the recipe is loaded, printer limits that contradict each other (an FDM layer thicker than its nozzle allows).
+
+    Raises
+    ------
+    fabkit.errors.RecipeError
+        One line naming the file and ``validate.printer.KEY``.
+    """
+    from fabkit.errors import RecipeError
+    from fabkit.report.limits import resolve_printer
+
+    if "print" not in recipe.make:
+        return
+    printer = recipe.validate.printer
+    try:
+        resolve_printer(printer.profile, printer.model_dump(exclude={"profile"}))
+    except RecipeError as exc:
+        raise RecipeError(source, f"validate.printer.{exc.key}" if exc.key else "validate.printer", exc.message) from None
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
