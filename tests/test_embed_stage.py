@@ -121,3 +121,10 @@ def test_settle_progress_says_how_far_the_energy_fell_over_the_window():
     assert f", fell {1 / 200 - 1 / 300:.1e} in the last 100 " in text
     report(1, 5.0, 1e-3, 1e-2)  # a new relaxation starts its count again
     assert "fell" not in rec.lines[-1][0]
+
+
+def test_an_unusable_embedding_with_a_pinned_boundary_names_the_pins():
+    from fabkit.stages.embed import _unusable_hint
+
+    assert _unusable_hint({"pins": ["boundary"]}).startswith("embed.pins: boundary holds a whole boundary")
+    assert _unusable_hint({"pins": ["centre", 3]}).startswith("embed.time_limit_s")

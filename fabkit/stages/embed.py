@@ -171,6 +171,23 @@ def options_from_params(p: dict):
     )
 
 
+def _unusable_hint(params: dict) -> str:
+    """What to change when the lengths are far from their targets; pins that hold a whole boundary first.
+
+    A pinned boundary keeps its start positions; where its length there is
+    not the surface's (a hyperbolic disk's rim is far longer than the flat
+    start's circle), no iteration count reaches the lengths.
+    """
+    loops = [p for p in params.get("pins") or [] if p in ("boundary", "boundary_inner", "boundary_outer")]
+    more = "embed.time_limit_s / embed.max_iterations (raise), or surface.edge_length (coarser)"
+    if loops:
+        return (
+            f"embed.pins: {', '.join(loops)} holds a whole boundary where the start put it: unless its length there is "
+            f"the surface's, no iteration reaches the lengths; pin a vertex or the centre instead (or {more})"
+        )
+    return more
+
+
 def run(params: dict, inputs: dict, progress):
     """Embed the surface artifact; fail only when the result is unusable."""
     from fabkit.embedding.driver import embed
@@ -189,7 +206,7 @@ def run(params: dict, inputs: dict, progress):
             f"embedding is unusable: edge lengths off by rms {rms:.3g}, max {mx:.3g} (tolerance rms "
             f"{params['tolerance']['rms']:g}, max {params['tolerance']['max']:g}) after {info['iterations']} iterations, "
             f"{info['seconds']:.1f} s ({info['stop_reason']})",
-            hint="embed.time_limit_s / embed.max_iterations (raise), or surface.edge_length (coarser)",
+            hint=_unusable_hint(params),
         )
     progress.update(f"embedded: rms {rms:.2e}  max {mx:.2e}  {info['stop_reason']}", fraction=1.0)
     from fabkit.artifact import take_timings
