@@ -32,18 +32,26 @@ def _sketch(mesh, kind: str) -> np.ndarray:
     return np.stack([a, b.across[mesh.faces]], -1)
 
 
-def _instructions(kind: str, n_pieces: int, n_seams: int, scale_mm: float, worst: float) -> list[str]:
+def _units(mesh) -> tuple[str, str]:
+    """What the template calls its unit of length and an edge's length: hyperbolic ones only on a hyperbolic surface."""
+    return ("hyperbolic unit", "hyperbolic length") if float(mesh.curvature) < 0 else ("unit", "length on the surface")
+
+
+def _instructions(mesh, kind: str, n_pieces: int, n_seams: int, scale_mm: float, worst: float) -> list[str]:
+    hyperbolic = float(mesh.curvature) < 0
+    soccer = hyperbolic and mesh.info.get("pattern") == "soccer"
     what = {
         "disk": "Annular strips of the disk, as in Thurston's and Taimina's paper models: each strip lies between two circles about the centre",
         "annulus": "Annular strips between circles about the centre",
         "strip": "Strips along the core geodesic, each between two equidistant curves",
         "cylinder": "Strips around the collar, each between two equidistant curves of the closed geodesic",
         "pseudosphere": "Bands between horocycles, as in Beltrami's paper pseudosphere",
-        "tiling": "One piece per tile, like the paper hyperbolic soccer ball",
+        "tiling": "One piece per tile, like the paper hyperbolic soccer ball" if soccer else "One piece per tile",
     }[kind]
+    unit, length = _units(mesh)
     return [
-        f"{what}. {n_pieces} pieces, {n_seams} glued edges, {scale_mm:g} mm per hyperbolic unit. Every edge of every piece is "
-        f"within {100 * worst:.2f} % of its hyperbolic length.",
+        f"{what}. {n_pieces} pieces, {n_seams} glued edges, {scale_mm:g} mm per {unit}. Every edge of every piece is "
+        f"within {100 * worst:.2f} % of its {length}.",
         "Cut along the solid lines, tabs included. Fold the grey tabs along the dashed lines. Glue each tab under the edge of "
         "the other piece that carries the same small number, both pieces printed side up; short ticks on long edges meet their "
         "twins. Big bold numbers are the pieces', and the sketch shows where each lies. Glue in number order.",
@@ -91,7 +99,7 @@ def make_template(mesh, *, kind: str, title: str, scale_mm: float, page: str = "
             piece_of_face[index[tuple(sorted(f))]] = i
     sketch = (_sketch(mesh, kind), mesh.faces, piece_of_face, mesh.face_labels, [p.number for p in pieces])
     figs = draw.pages(placed, seams, page=page, title=f"Paper template: {title}",
-                      lines=_instructions(kind, len(pieces), len(seams), scale_mm, worst), sketch_data=sketch, tab_mm=tab_mm)
+                      lines=_instructions(mesh, kind, len(pieces), len(seams), scale_mm, worst), sketch_data=sketch, tab_mm=tab_mm)
     files = {"paper.pdf": pdf_bytes(figs), "paper.png": png_bytes(figs[0]), "paper.svg": _stack_svg(figs, W, H)}
     glued = reassemble(pieces, seams)
     report = {
@@ -107,7 +115,7 @@ def make_template(mesh, *, kind: str, title: str, scale_mm: float, page: str = "
         "reassembles": glued == topology(mesh.faces),
     }
     report["summary"] = (f"{len(pieces)} pieces on {len(figs)} {page} pages, every edge within {100 * worst:.2f} % "
-                         f"of its hyperbolic length")
+                         f"of its {_units(mesh)[1]}")
     return files, report
 
 

@@ -21,7 +21,7 @@ from pydantic import Field
 
 from fabkit.schema import SectionModel
 
-VERSION = 1
+VERSION = 2
 
 #: surface kinds a template is made for (fabkit.paper.coords.KINDS, kept here so loading a recipe imports no scipy)
 KINDS = ("disk", "annulus", "strip", "cylinder", "pseudosphere", "tiling")
