@@ -145,6 +145,17 @@ def test_files_a_user_added_survive_republishing(variants, tmp_path):
     assert (prints / "tiny" / "photos" / "front.jpg").read_bytes() == b"jpeg"
 
 
+def test_a_failing_print_that_replaces_a_passing_one_says_where_the_passing_one_is(variants, tmp_path):
+    prints = with_print_a(variants, tmp_path / "prints")
+    res = run(variants, prints, ["validate.printer.bed_mm=[20,20,20]"])  # the same solid, checked against a bed it overflows
+    assert res.exit_code == 1 and res.published
+    assert any("held a print that passed its checks" in n and "build the recipe as it was" in n for n in res.notes), res.notes
+    again = run(variants, prints, ["validate.printer.bed_mm=[21,20,20]"])  # failing replaces failing: nothing to say
+    assert again.published and not any("held a print that passed" in n for n in again.notes)
+    back = run(variants, prints)
+    assert back.exit_code == 0 and contents(prints / "tiny") == variants[2]  # the cache gives it back
+
+
 def test_a_second_build_waits_for_the_print_lock(variants, tmp_path, monkeypatch):
     """While one build replaces the folder, the print's lock is held; the other build publishes after it, whole."""
     import fcntl

@@ -87,9 +87,25 @@ def publish(
         if record is not None and record["keys"] == keys:
             notes.append(f"{folder}/: {why}; republished")
         files, report = _files(recipe, keys, load)
+        if report.get("ok") is False and _passed(folder):
+            notes.append(
+                f"{folder}/ held a print that passed its checks, now replaced by this one, which does not; the cache keeps "
+                "the passing one: build the recipe as it was to publish it again in seconds"
+            )
         owned = set(outputs_for(recipe.name)) | {f"{n}.png" for n in RENDER_NAMES}
         printfolder.replace(prints, name, files, keys, owned)
     return [folder / f for f, _ in files], report, True
+
+
+def _passed(folder: Path) -> bool:
+    """The folder holds a print whose report says it passed its checks (read as recorded; anything else: False)."""
+    record = printfolder.read_record(folder)
+    if record is None or "report.json" not in record["files"]:
+        return False
+    try:
+        return json.loads((folder / "report.json").read_text(encoding="utf-8")).get("ok") is True
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def _up_to_date(folder: Path, report: bytes) -> tuple[list[Path], dict, bool]:
