@@ -121,3 +121,11 @@ def test_params_read_thicken():
     # the wall is the thicken stage's business: a new wall leaves the check's key alone
     R.thicken = thicken.Section(thickness_mm=3.0, scale_mm=5.0)
     assert check.params(R) == p
+
+
+def test_a_crossing_hint_offers_the_fold_floor_only_where_the_barrier_ran():
+    from fabkit.fab.check.surface import _crossing_hint
+
+    assert _crossing_hint({"repulsion_kind": "barrier"}).startswith("embed.fold: auto or 0.5")
+    other = _crossing_hint({"repulsion_kind": "cutoff"})
+    assert other.startswith("embed.solver: default") and "embed.fold" not in other

@@ -36,9 +36,9 @@ class Section(SectionModel):
     scale_mm: float | None = Field(
         None, gt=0, description="mm per hyperbolic unit; when given it wins over size_mm"
     )
-    thickness_mm: float = Field(1.6, gt=0, le=50, description="wall thickness of the print, mm")
+    thickness_mm: float = Field(1.6, gt=0, le=50, description="wall thickness of the print, mm (mode solid; a lattice's struts are strut_mm)")
     rim: Literal["round", "flat"] = Field(
-        "round", description="boundary rim: 'round' (half-round, half a wall beyond the boundary) or 'flat' (cut square)"
+        "round", description="boundary rim: 'round' (half-round, half a wall beyond the boundary) or 'flat' (cut square); mode solid"
     )
     mode: Literal["solid", "lattice"] = Field(
         "solid",

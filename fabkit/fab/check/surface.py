@@ -91,8 +91,7 @@ def check_surface(
                 f"the embedded surface crosses itself: {len(pairs)} face pairs ({len(faces_hit)} faces), "
                 f"e.g. faces {int(pairs[0, 0])} and {int(pairs[0, 1])} at "
                 f"({where[0]:.1f}, {where[1]:.1f}, {where[2]:.1f}) mm",
-                hint="embed.fold: auto or 0.5 (hold tight folds of the sheet), embed.repulsion (push the sheets apart), "
-                "or check.allow: true to build anyway",
+                hint=_crossing_hint(embedding.info),
             )
     return Artifact(
         arrays={"pairs": pairs.astype(np.int64).reshape(-1, 2), "points": points.astype(np.float64).reshape(-1, 3)},
@@ -142,3 +141,16 @@ def require_clearance(
             f"less than the {thickness_mm:.2f} mm {what}: the walls would fuse",
             hint=f"embed.gap_mm or embed.repulsion (more air), thicken.size_mm (a larger print), {key}, or check.allow: true",
         )
+
+
+def _crossing_hint(info: dict) -> str:
+    """What to change when the embedding crosses itself: the fold floor is the barrier's (the default solver's) alone."""
+    if info.get("repulsion_kind", "barrier") == "barrier":
+        return (
+            "embed.fold: auto or 0.5 (hold tight folds of the sheet), embed.repulsion (push the sheets apart), "
+            "or check.allow: true to build anyway"
+        )
+    return (
+        f"embed.solver: default (its barrier keeps parts far apart on the surface the gap apart; repulsion here: "
+        f"{info.get('repulsion_kind')}), embed.repulsion (push the sheets apart), or check.allow: true to build anyway"
+    )
