@@ -51,7 +51,7 @@ class RecipeModel(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True, populate_by_name=True, allow_inf_nan=False)
 
-    name: str = Field(description="output folder prints/<name>/; default: the recipe file's stem")
+    name: str = Field(description="output folder prints/<name>/; default (or null): the recipe file's stem")
     make: list[Literal["print", "paper", "crochet"]] = Field(
         default_factory=lambda: ["print"],  # type: ignore[arg-type]  # mypy reads the lambda's list as list[str]
         min_length=1,
@@ -312,7 +312,8 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     for text in overrides:
         keypath, value = parse_override(text)
         apply_override(data, keypath, value, f"{source} (--set {text})")
-    data.setdefault("name", Path(path).stem if path is not None else "recipe")
+    if data.get("name") is None:  # left out, or null (`name:` with nothing after it): the file's stem
+        data["name"] = Path(path).stem if path is not None else "recipe"
     if isinstance(data.get("make"), str):
         data["make"] = [data["make"]]
     make = data.get("make")

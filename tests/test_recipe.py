@@ -221,3 +221,13 @@ def test_a_region_too_large_to_count_is_one_line_without_numpy_warnings(tmp_path
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Warning" not in proc.stderr, proc.stderr
     assert "more than 1e+308 faces, over the budget" in lines[0]
+
+
+def test_a_null_name_is_the_files_stem(tmp_path):
+    from fabkit.recipe import load_recipe
+
+    path = tmp_path / "my-disk.yaml"
+    path.write_text("name:\nsurface: {kind: disk, radius: 1, edge_length: 0.2}\n")
+    assert load_recipe(path).name == "my-disk"
+    assert load_recipe(path, overrides=["name=null"]).name == "my-disk"
+    assert load_recipe(path, overrides=["name=other"]).name == "other"

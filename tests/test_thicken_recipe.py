@@ -57,3 +57,13 @@ def test_a_solid_print_of_the_whole_sphere_is_refused_when_the_recipe_is_loaded(
     load_recipe(None, data={"surface": {**ball["surface"], "depth": 3}})
     load_recipe(None, data={**ball, "thicken": {"mode": "lattice"}})
     load_recipe(None, data={**ball, "make": ["paper"]})
+
+
+def test_a_print_without_a_scale_is_refused_when_the_recipe_is_loaded():
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import load_recipe
+
+    data = {"surface": {"kind": "disk", "radius": 1, "edge_length": 0.2}, "thicken": {"size_mm": None}}
+    with pytest.raises(RecipeError, match="thicken.size_mm: null: expected the print's size in mm, or a thicken.scale_mm"):
+        load_recipe(None, data=data)
+    load_recipe(None, data={**data, "thicken": {"size_mm": None, "scale_mm": 20}})

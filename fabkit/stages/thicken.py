@@ -82,8 +82,8 @@ def params(recipe) -> dict:
 
 
 def check_recipe(recipe, source: str) -> None:
-    """Refuse, when the recipe is loaded, what only a tiling can do: ``mode: lattice`` and ``emboss: true``;
-    and a solid print of tiles that cover the whole sphere, before minutes of embedding.
+    """Refuse, when the recipe is loaded, a print with no scale; what only a tiling can do: ``mode: lattice``
+    and ``emboss: true``; and a solid print of tiles that cover the whole sphere, before minutes of embedding.
 
     A closed surface thickens into two walls around a sealed void, which is
     not one printable body; its wire model (``mode: lattice``) and its paper
@@ -96,6 +96,8 @@ def check_recipe(recipe, source: str) -> None:
     """
     from fabkit.errors import RecipeError
 
+    if "print" in recipe.make and recipe.thicken.size_mm is None and recipe.thicken.scale_mm is None:
+        raise RecipeError(source, "thicken.size_mm", "null: expected the print's size in mm, or a thicken.scale_mm (mm per unit)")
     if _is_tiling(recipe):
         section = recipe.surface
         if "print" in recipe.make and recipe.thicken.mode == "solid" and int(section.curvature) == 1:
