@@ -187,6 +187,11 @@ def test_printer_overrides_are_validated():
         resolve_printer("sls")
     with pytest.raises(RecipeError, match="unknown material"):
         resolve_material("wood")
+    with pytest.raises(RecipeError, match="'resin' does not print on the 'fdm' printer profile; expected one of \\['abs', 'petg', 'pla'\\]"):
+        resolve_material("resin", profile="fdm")
+    with pytest.raises(RecipeError, match="'petg' does not print on the 'resin' printer profile"):
+        resolve_material("petg", profile="resin")
+    assert resolve_material(None, profile="resin")["name"] == "resin"
     # an FDM layer up to 0.8 of the nozzle; the fabkit estimate's line spacing stays positive
     assert resolve_printer("fdm", {"layer_mm": 0.32})["layer_mm"] == 0.32
     with pytest.raises(RecipeError, match=r"layer_mm: 1: expected at most 0.8 of the nozzle's 0.4 mm \(0.32 mm\)"):

@@ -136,4 +136,8 @@ def resolve_material(name: str | None = "pla", source: str = "validate.material"
     key = (name if name is not None else DEFAULT_MATERIAL.get(profile, "pla")).lower()
     if key not in MATERIALS:
         raise RecipeError(source, None, f"unknown material {key!r}; expected one of {sorted(MATERIALS)}")
+    # a filament for a filament printer, a resin for a resin one
+    fits = sorted(m for m, v in MATERIALS.items() if (v["filament_mm"] is not None) == (profile == "fdm"))
+    if key not in fits:
+        raise RecipeError(source, None, f"{key!r} does not print on the {profile!r} printer profile; expected one of {fits}")
     return {"name": key, **MATERIALS[key]}

@@ -80,7 +80,8 @@ def params(recipe) -> dict:
 
 
 def check_recipe(recipe, source: str) -> None:
-    """Refuse, when the recipe is loaded, printer limits that contradict each other (an FDM layer thicker than its nozzle allows).
+    """Refuse, when the recipe is loaded, printer limits that contradict each other (an FDM layer thicker than its
+    nozzle allows) and a material the printer does not print (a resin on an FDM printer, a filament on a resin one).
 
     Raises
     ------
@@ -88,7 +89,7 @@ def check_recipe(recipe, source: str) -> None:
         One line naming the file and ``validate.printer.KEY``.
     """
     from fabkit.errors import RecipeError
-    from fabkit.report.limits import resolve_printer
+    from fabkit.report.limits import resolve_material, resolve_printer
 
     if "print" not in recipe.make:
         return
@@ -97,6 +98,10 @@ def check_recipe(recipe, source: str) -> None:
         resolve_printer(printer.profile, printer.model_dump(exclude={"profile"}))
     except RecipeError as exc:
         raise RecipeError(source, f"validate.printer.{exc.key}" if exc.key else "validate.printer", exc.message) from None
+    try:
+        resolve_material(recipe.validate.material, profile=printer.profile)
+    except RecipeError as exc:
+        raise RecipeError(source, "validate.material", exc.message) from None
 
 
 def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
