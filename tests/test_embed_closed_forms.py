@@ -239,3 +239,10 @@ def test_printable_walls_cut_the_area_a_printer_cannot_hold():
         grown.append(_steep_fraction(printable.positions, mesh.faces))
     # (measured: 0.155 against 0.176; the radius-3 disk's print shows the larger effect, README)
     assert np.mean(grown) < 0.95 * np.mean(plain_best)
+
+
+def test_a_centre_pin_needs_a_surface_with_one_boundary():
+    ring = generate(annulus.Section(inner_radius=1.0, outer_radius=1.5, edge_length=0.2))
+    with pytest.raises(ValueError, match="pin 'centre': the surface has 2 boundaries and no centre"):
+        select_pins(ring, ["centre"])
+    assert len(select_pins(generate(disk.Section(radius=1.0, edge_length=0.2)), ["centre"])) == 1

@@ -182,6 +182,8 @@ def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
             lengths = [loop_length(lp) for lp in loops]
             out.append(loops[int(np.argmin(lengths) if p == "boundary_inner" else np.argmax(lengths))])
         elif p == "centre":
+            if len(loops) >= 2:
+                raise ValueError(f"pin 'centre': the surface has {len(loops)} boundaries and no centre; pin boundary_inner or a vertex")
             c = centre_uv(mesh)
             out.append(np.array([int(np.argmin(np.linalg.norm(mesh.uv - c, axis=1)))]))
         else:
