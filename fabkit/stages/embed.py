@@ -79,7 +79,7 @@ class Section(SectionModel):
     gravity: float = Field(default=0.0, description="m g per unit of intrinsic area (energy per hyperbolic unit of height); > 0 pulls down (-z)")
     pins: list[PinSelection] = Field(
         default_factory=list,
-        description="pinned vertices: indices or boundary / boundary_inner / boundary_outer / centre (of a surface with one boundary); they keep their start positions (a whole boundary pinned keeps the start's length, not the surface's)",
+        description="pinned vertices: indices or boundary / boundary_inner / boundary_outer / centre (of a surface with one boundary); they keep their start positions (a pinned boundary keeps the length the start gives it)",
     )
     floor: float | None = Field(default=None, description="z of a floor plane the surface may not go below, in hyperbolic units; null: none")
     start: Literal["auto", "poincare", "flat", "revolution"] = Field(
