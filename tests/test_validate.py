@@ -317,3 +317,17 @@ def test_the_overhang_hint_names_a_support_limit_beyond_the_printers():
     assert not hint_for("overhang", settings, printer_overhang_deg=85.0).startswith("support.overhang_deg")
     default = validate.params(load_recipe(None, data={"surface": data["surface"]}))["support_settings"]
     assert "overhang_deg" not in default  # a recipe that follows the printer: the same settings as before
+
+
+def test_thin_walls_after_a_simplify_merge_name_its_tolerance_first():
+    from fabkit.recipe import load_recipe
+    from fabkit.report.validate import hint_for
+    from fabkit.stages import validate
+
+    surface = {"kind": "disk", "radius": 1, "edge_length": 0.2}
+    p = validate.params(load_recipe(None, data={"surface": surface, "simplify": {"tolerance_mm": 2}}))
+    assert p["simplify_tolerance_mm"] == 2.0
+    hint = hint_for("thickness", {**p["support_settings"], "simplify_tolerance_mm": 2.0})
+    assert hint.startswith("a smaller simplify.tolerance_mm or none (now 2 mm") and "thicken.thickness_mm" in hint
+    assert "simplify_tolerance_mm" not in validate.params(load_recipe(None, data={"surface": surface}))
+    assert hint_for("thickness", p["support_settings"]).startswith("raise thicken.thickness_mm")

@@ -59,10 +59,14 @@ def hint_for(name: str, settings: dict | None = None, printer_overhang_deg: floa
 
     A recipe whose ``support.overhang_deg`` leans further than the printer's
     limit has its supports planned for overhangs the check calls unheld: the
-    overhang hint says that first.
+    overhang hint says that first. A recipe that sets ``simplify.tolerance_mm``
+    (``simplify_tolerance_mm``) hears of it first when its walls are thin.
     """
     settings = settings or {}
     alternatives = []
+    tolerance = settings.get("simplify_tolerance_mm")
+    if name == "thickness" and tolerance is not None:
+        alternatives.append(f"a smaller simplify.tolerance_mm or none (now {tolerance:g} mm: its merge may have thinned the walls)")
     own = settings.get("overhang_deg")
     if name == "overhang" and own is not None and printer_overhang_deg is not None and own > printer_overhang_deg:
         alternatives.append(

@@ -76,6 +76,9 @@ def params(recipe) -> dict:
         own = getattr(support, "overhang_deg", None)
         if own is not None:  # the recipe's own limit, which may lean beyond the printer's
             out["support_settings"]["overhang_deg"] = float(own)
+    tolerance = getattr(getattr(recipe, "simplify", None), "tolerance_mm", None)
+    if tolerance is not None:  # a merge that may have thinned the walls, for the thickness check's hint
+        out["simplify_tolerance_mm"] = float(tolerance)
     return out
 
 
@@ -115,4 +118,7 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
         "handoff_overhang_deg": p.pop("handoff_overhang_deg", None),
         "support_settings": p.pop("support_settings", None),
     }
+    tolerance = p.pop("simplify_tolerance_mm", None)
+    if tolerance is not None:
+        extras["support_settings"] = {**(extras["support_settings"] or {}), "simplify_tolerance_mm": tolerance}
     return validate(Section(**p), inputs, progress, **extras)
