@@ -99,18 +99,17 @@ class Section(SectionModel):
     max_struts: int = Field(3000, ge=0, le=20000, description="most struts added (the lowest points first)")
 
 
-def overhang_limit(recipe) -> float:
+def overhang_limit(support, printer=None) -> float:
     """Degrees from the vertical beyond which the supports hold a downward face.
 
-    The recipe's ``support.overhang_deg``, or else the limit the validate
-    stage checks the print against (its printer profile's, or
-    ``validate.printer.overhang_deg``), so that the supports hold what
-    validate would call an overhang.
+    The support section's ``overhang_deg``, or else the limit the validate
+    stage checks the print against: ``printer`` (the recipe's
+    ``validate.printer``) overrides it or names its profile; with no printer,
+    the fdm profile's. So the supports hold what validate calls an overhang.
     """
-    own = getattr(getattr(recipe, "support", None), "overhang_deg", None)
+    own = getattr(support, "overhang_deg", None)
     if own is not None:
         return float(own)
-    printer = getattr(getattr(recipe, "validate", None), "printer", None)
     if printer is not None and printer.overhang_deg is not None:
         return float(printer.overhang_deg)
     profile = printer.profile if printer is not None else "fdm"
@@ -125,7 +124,7 @@ def params(recipe) -> dict:
     overhang limit is resolved (:func:`overhang_limit`).
     """
     out = recipe.support.model_dump(mode="json")
-    out["overhang_deg"] = overhang_limit(recipe)
+    out["overhang_deg"] = overhang_limit(recipe.support, getattr(getattr(recipe, "validate", None), "printer", None))
     embed = getattr(recipe, "embed", None)
     if out["orient"] == "auto" and float(getattr(embed, "printable", 0.0) or 0.0) > 0:
         out["orient"] = "none"
@@ -141,8 +140,8 @@ def run(params: dict, inputs: dict[str, Artifact], progress) -> Artifact:
     from fabkit.mesh import Solid
 
     p = Section(**params) if not isinstance(params, Section) else params
-    if p.overhang_deg is None:  # a section that did not come through params(): no printer named, fdm's limit
-        p = p.model_copy(update={"overhang_deg": float(PRINTER_PROFILES["fdm"]["overhang_deg"])})
+    if p.overhang_deg is None:  # a section that did not come through params(): no printer named
+        p = p.model_copy(update={"overhang_deg": overhang_limit(p)})
     orient = p.orient if isinstance(p.orient, str) else tuple(float(a) for a in p.orient)
     options = derive(
         StandOptions,

@@ -70,7 +70,7 @@ def params(recipe) -> dict:
     out["support_reach_mm"] = float(reach) if reach is not None else None
     supports = getattr(support, "supports", None)
     out["supports_in_slicer"] = supports in ("slicer", "none")
-    out["handoff_overhang_deg"] = overhang_limit(recipe) if supports == "slicer" else None
+    out["handoff_overhang_deg"] = overhang_limit(support, recipe.validate.printer) if supports == "slicer" else None
     if support is not None:  # so that a hint never proposes what the recipe already says
         out["support_settings"] = {k: getattr(support, k, None) for k in ("supports", "orient", "spacing_mm", "base")}
         own = getattr(support, "overhang_deg", None)

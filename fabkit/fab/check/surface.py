@@ -145,12 +145,9 @@ def require_clearance(
 
 def _crossing_hint(info: dict) -> str:
     """What to change when the embedding crosses itself: the fold floor is the barrier's (the default solver's) alone."""
-    if info.get("repulsion_kind", "barrier") == "barrier":
-        return (
-            "embed.fold: auto or 0.5 (hold tight folds of the sheet), embed.repulsion (push the sheets apart), "
-            "or check.allow: true to build anyway"
-        )
-    return (
-        f"embed.solver: default (its barrier keeps parts far apart on the surface the gap apart; repulsion here: "
-        f"{info.get('repulsion_kind')}), embed.repulsion (push the sheets apart), or check.allow: true to build anyway"
-    )
+    kind = info.get("repulsion_kind", "barrier")
+    if kind == "barrier":
+        first = "embed.fold: auto or 0.5 (hold tight folds of the sheet)"
+    else:
+        first = f"embed.solver: default (its barrier keeps parts far apart on the surface the gap apart; repulsion here: {kind})"
+    return f"{first}, embed.repulsion (push the sheets apart), or check.allow: true to build anyway"

@@ -135,10 +135,11 @@ def mesh_tile(space: Space, corners: np.ndarray, centre: np.ndarray, edge_length
         # spaced by index (the meshes fabkit has always made), unless the chart spaces the points so
         # unevenly that this bends inward (the long edges of 2,2,n's tiles): then by the position along
         # the chord, which puts them on a parabola
-        t = np.arange(1, len(run) + 1) / (len(run) + 1)
-        if not _bulges_out(A, B, kb[run] + (_BULGE * scale * t * (1 - t))[:, None] * normal):
-            t = (kb[run] - A) @ d / (d @ d)
-        kb_bulged[run] += (_BULGE * scale * t * (1 - t))[:, None] * normal
+        for t in (np.arange(1, len(run) + 1) / (len(run) + 1), (kb[run] - A) @ d / (d @ d)):
+            bulge = (_BULGE * scale * t * (1 - t))[:, None] * normal
+            if _bulges_out(A, B, kb[run] + bulge):
+                break
+        kb_bulged[run] += bulge
     lines = [space.line(loc[i], loc[(i + 1) % n]) for i in range(n)]
     # interior lattice in normal coordinates
     R = float(np.max(space.distance(space.origin, loc))) + h
