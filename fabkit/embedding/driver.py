@@ -166,6 +166,8 @@ def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
     loops = intrinsic.boundary_loops(mesh.faces) if any(isinstance(p, str) for p in pins) else []
 
     def loop_length(loop: np.ndarray) -> float:
+        if is_picture(mesh):
+            return float(spring_length(mesh, loop, np.roll(loop, -1)).sum())
         a, b = mesh.uv[loop], mesh.uv[np.roll(loop, -1)]
         return float(intrinsic.distance(a, b, mesh.model, mesh.period).sum())
 
@@ -193,6 +195,50 @@ def select_pins(mesh: IntrinsicMesh, pins: list) -> np.ndarray:
     return np.unique(np.concatenate(out)).astype(np.int64)
 
 
+def is_picture(mesh: IntrinsicMesh) -> bool:
+    """Whether ``mesh.uv`` only draws the surface: a user's mesh whose lengths come from the file
+    (``surface.lengths: file``). The model's distances and polar coordinates are then not the
+    surface's, and the mesh's own springs measure it."""
+    return mesh.info.get("lengths") == "file"
+
+
+def spring_length(mesh: IntrinsicMesh, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k,) intrinsic lengths of the edges (a, b), k pairs of vertices joined by an EDGE spring."""
+    e = mesh.springs[mesh.spring_kind == EDGE]
+    n = mesh.n_vertices
+    key = np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
+    order = np.argsort(key)
+    want = np.minimum(a, b) * n + np.maximum(a, b)
+    pos = np.searchsorted(key[order], want)
+    return mesh.rest[mesh.spring_kind == EDGE][order[pos]]
+
+
+def surface_distance(mesh: IntrinsicMesh, reach: float) -> intrinsic.SurfaceDistance:
+    """Shortest paths along the edge and bending springs, for pairs up to ``reach`` apart (see :func:`is_picture`)."""
+    sel = (mesh.spring_kind == EDGE) | (mesh.spring_kind == BEND)
+    return intrinsic.SurfaceDistance(mesh.n_vertices, mesh.springs[sel], mesh.rest[sel], reach)
+
+
+def _polar(mesh: IntrinsicMesh, c: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Geodesic polar coordinates ``(r, theta)`` about the model point ``c``.
+
+    For a picture (:func:`is_picture`) ``theta`` is the picture's angle and
+    ``r`` the distance along the edges from ``source``; from a boundary loop
+    it starts at the radius of a circle as long as the loop.
+    """
+    r, theta = intrinsic.log_map(mesh.uv, c, mesh.model)
+    if not is_picture(mesh):
+        return r, theta
+    e = mesh.spring_kind == EDGE
+    d = intrinsic.graph_distance(mesh.n_vertices, mesh.springs[e], mesh.rest[e], source)
+    ring = next((lp for lp in intrinsic.boundary_loops(mesh.faces) if len(source) > 1 and np.isin(lp, source).all()), None)
+    if ring is not None:
+        radius = float(spring_length(mesh, ring, np.roll(ring, -1)).sum()) / (2 * np.pi)
+        arc_k: dict[float, Callable[[float], float]] = {-1.0: np.arcsinh, 0.0: float, 1.0: lambda t: float(np.arcsin(min(t, 1.0)))}
+        d = d + arc_k[intrinsic.curvature_of(mesh.model)](radius)
+    return np.where(np.isfinite(d), d, 0.0), theta
+
+
 def _growth_source(mesh: IntrinsicMesh, pinned: np.ndarray) -> np.ndarray:
     if len(pinned):
         return pinned
@@ -218,7 +264,7 @@ def _core_positions(mesh: IntrinsicMesh, source: np.ndarray, rng) -> np.ndarray:
             c = amb[:2] / (1 + amb[2])
         else:
             c = amb[:2]
-    r, theta = intrinsic.log_map(mesh.uv, c, mesh.model)
+    r, theta = _polar(mesh, c, source)
     r_src = float(np.mean(r[source]))
     sine_k: dict[float, Callable[[Any], Any]] = {-1.0: np.sinh, 0.0: lambda t: t, 1.0: np.sin}
     sk = sine_k[curv]
@@ -244,7 +290,8 @@ def crease_distance(mesh: IntrinsicMesh) -> np.ndarray | None:
     curv = intrinsic.curvature_of(mesh.model)
     if mesh.period is not None or curv > 0:
         return None
-    r, theta = intrinsic.log_map(mesh.uv, centre_uv(mesh), mesh.model)
+    c = centre_uv(mesh)
+    r, theta = _polar(mesh, c, np.array([int(np.argmin(np.linalg.norm(mesh.uv - c, axis=1)))]))
     return np.arcsinh(np.sinh(r) * np.abs(np.sin(theta))) if curv < 0 else r * np.abs(np.sin(theta))
 
 
@@ -343,8 +390,14 @@ def embed(mesh: IntrinsicMesh, options: EmbedOptions = EmbedOptions(), progress=
     edges, edge_rest = mesh.springs[is_edge], mesh.rest[is_edge]
     h = float(np.median(edge_rest))
 
+    # a picture's model distances are not the surface's: its springs measure it, as far as the far pairs' exclusion
+    on_mesh = surface_distance(mesh, EXCLUSION_GAPS * max(h, options.gap or h)) if is_picture(mesh) else None
+
     def pair_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return intrinsic.distance(mesh.uv[a], mesh.uv[b], mesh.model, mesh.period)
+        if on_mesh is None:
+            return intrinsic.distance(mesh.uv[a], mesh.uv[b], mesh.model, mesh.period)
+        on_mesh.extend(EXCLUSION_GAPS * rep["gap"])
+        return on_mesh(a, b)
 
     rep = {"gap": max(h, options.gap) if options.gap is not None else h}
     kind = options.repulsion_kind

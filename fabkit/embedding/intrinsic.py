@@ -224,3 +224,77 @@ def graph_distance(n: int, edges: np.ndarray, lengths: np.ndarray, sources: np.n
 
     g = coo_matrix((lengths, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
     return dijkstra(g, directed=False, indices=np.asarray(sources, dtype=np.int64), min_only=True)
+
+
+class SurfaceDistance:
+    """Distances measured on the mesh itself: shortest paths along its springs, for a ``uv`` that is only a picture.
+
+    A user's mesh with its lengths from the file (``surface.lengths: file``)
+    draws its vertices anywhere: the model's distance between two of them is
+    not the surface's, and a repulsion that took it for the surface's would
+    hold neighbours apart (a picture drawn larger than the surface) or let
+    far parts cross (drawn smaller). The springs (edges and bending
+    diagonals, at their exact lengths) give the surface's own: paths along
+    them measure a regular mesh's geodesic distances about 1 % long (median),
+    under 10 % at most.
+
+    Pairs farther apart than ``reach`` are not kept and measure ``inf``;
+    :meth:`extend` widens the reach. Every spring's own pair measures its
+    length, however long.
+
+    Parameters
+    ----------
+    n : int
+    springs : (s, 2) int64
+    rest : (s,) float64
+        The springs' intrinsic lengths.
+    reach : float
+    """
+
+    #: sources per shortest-path call (each returns a dense row of n distances)
+    CHUNK = 512
+
+    def __init__(self, n: int, springs: np.ndarray, rest: np.ndarray, reach: float):
+        from scipy.sparse import coo_matrix
+
+        self.n = int(n)
+        self.springs = np.asarray(springs, dtype=np.int64)
+        self.rest = np.asarray(rest, dtype=np.float64)
+        self.graph = coo_matrix((self.rest, (self.springs[:, 0], self.springs[:, 1])), shape=(self.n, self.n)).tocsr()
+        self.reach = 0.0
+        self.extend(reach)
+
+    def extend(self, reach: float) -> None:
+        """Keep every pair up to ``reach`` apart (the paths are found again, half as far again, when it grows)."""
+        from scipy.sparse.csgraph import dijkstra
+
+        if reach <= self.reach:
+            return
+        reach = max(float(reach), 1.5 * self.reach)
+        n = self.n
+        a, b = np.minimum(self.springs[:, 0], self.springs[:, 1]), np.maximum(self.springs[:, 0], self.springs[:, 1])
+        keys, values = [a * n + b], [self.rest]
+        for first in range(0, n, self.CHUNK):
+            rows = np.arange(first, min(n, first + self.CHUNK))
+            d = dijkstra(self.graph, directed=False, indices=rows, limit=reach)
+            r, c = np.nonzero(np.isfinite(d))
+            keep = rows[r] < c
+            keys.append(rows[r[keep]] * n + c[keep])
+            values.append(d[r[keep], c[keep]])
+        key, value = np.concatenate(keys), np.concatenate(values)
+        # a spring's own length first (stable sort), then the path's: the first of each key is kept
+        order = np.argsort(key, kind="stable")
+        key, value = key[order], value[order]
+        first_of = np.ones(len(key), dtype=bool)
+        first_of[1:] = key[1:] != key[:-1]
+        self.keys, self.values, self.reach = key[first_of], value[first_of], reach
+
+    def __call__(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k,) distances of the pairs (a, b); ``inf`` beyond the reach, 0 for a vertex and itself."""
+        a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+        key = np.minimum(a, b) * self.n + np.maximum(a, b)
+        pos = np.minimum(np.searchsorted(self.keys, key), max(len(self.keys) - 1, 0))
+        hit = self.keys[pos] == key if len(self.keys) else np.zeros(len(key), dtype=bool)
+        out = np.where(hit, self.values[pos] if len(self.keys) else 0.0, np.inf)
+        out[a == b] = 0.0
+        return out

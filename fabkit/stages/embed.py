@@ -28,7 +28,7 @@ from pydantic import Field
 
 from fabkit.schema import SectionModel, derive
 
-VERSION = 10
+VERSION = 11
 
 PinSelection = Union[Literal["boundary", "boundary_inner", "boundary_outer", "centre"], int]
 

@@ -66,7 +66,8 @@ class Section(CommonSection):
     lengths: Literal["metric", "file"] = Field(
         default="metric",
         description="metric: targets are the model's distances between the vertices; "
-        "file: the edges' targets come from the PLY file's edge element",
+        "file: the edges' targets come from the PLY file's edge element, and the vertices' x, y only draw the mesh "
+        "(any drawing will do: the embedding measures the surface along its edges)",
     )
     length_property: str = Field(
         default="length", description="lengths: file: the property of the PLY edge element that holds each edge's length (intrinsic units)"
