@@ -37,11 +37,18 @@ class Artifact:
     on the same input give the same artifact however long each took, so the
     stages after it keep their cache keys. The cache keeps them in the entry's
     sidecar record.
+
+    ``transient``, when set, says why the artifact was made despite a
+    passing fault (a picture that could not be rendered): the build uses
+    it, but it is not cached, so the next build makes it again instead of
+    serving the fault as current. Like the timings, it is not part of the
+    bytes.
     """
 
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    transient: str = ""
 
 
 def take_timings(art: Artifact, *keys: str) -> Artifact:

@@ -70,3 +70,24 @@ def test_check_on_a_text_file_is_one_line(tmp_path):
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "Traceback" not in proc.stderr
+
+
+def test_ctrl_c_during_a_held_block_waits_for_its_end():
+    """held_interrupt keeps SIGINT until the block is done (a library's import finishes whole), then stops."""
+    import os
+    import signal
+
+    import pytest
+
+    from fabkit.interrupt import held_interrupt
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with held_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append("after the signal")
+    assert done == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with held_interrupt():  # nothing came: nothing raised
+        done.append("quiet")
+    assert done[-1] == "quiet"

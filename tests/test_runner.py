@@ -130,6 +130,31 @@ def test_failing_stage_keeps_earlier_cache_and_the_last_print(built, monkeypatch
     assert {p.name: p.status for p in res.stages}["thicken"] == "cached"
 
 
+def test_a_picture_that_failed_is_not_cached(built, monkeypatch):
+    """A render that fails (a library cut short by Ctrl-C, a display that was busy) leaves the checks, and the
+    validate stage runs again next time instead of serving a report without pictures as current."""
+    tmp, recipe, first = built
+    from fabkit.report import render
+
+    def fail(*args, **kwargs):
+        raise ImportError("initialization failed")
+
+    monkeypatch.setattr(render, "render_residual", fail)
+    res = run(recipe, tmp, overrides=["validate.renders=true"])
+    assert "validate" in res.ran
+    report = json.loads((tmp / "prints" / "tiny" / "report.json").read_text())
+    assert report["validate"]["render_errors"] == {"residual": "ImportError: initialization failed"}
+    assert any(n.startswith("validate: pictures not made: residual (ImportError") and "not cached" in n for n in res.notes), res.notes
+    monkeypatch.undo()
+    again = run(recipe, tmp, overrides=["validate.renders=true"])
+    assert again.ran == ["validate"]
+    report = json.loads((tmp / "prints" / "tiny" / "report.json").read_text())
+    assert "render_errors" not in report["validate"], report["validate"]["render_errors"]
+    assert (tmp / "prints" / "tiny" / "residual.png").is_file()
+    assert run(recipe, tmp, overrides=["validate.renders=true"]).ran == []
+    assert run(recipe, tmp).ran == []  # the recipe's own print is back in the folder
+
+
 def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
     cmd = [sys.executable, "-m", "fabkit", "build", str(tiny_recipe)]
     first = subprocess.run(cmd, cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 from fabkit.artifact import Artifact, canonical_json
+from fabkit.artifact import digest as artifact_digest
 from fabkit.errors import CacheCorrupt, FabkitError
 from fabkit.progress import NullProgress, Progress
 
@@ -103,6 +104,7 @@ class StagePlan:
     digest: str | None = None  # of the cached artifact, when there is one
     seconds: float | None = None  # how long it ran (this build or when cached)
     status: Status = Status.PENDING
+    transient: bool = False  # its artifact was made despite a passing fault and not cached
 
     @property
     def corrupt(self) -> bool:
@@ -214,8 +216,12 @@ class Engine:
 
     @property
     def keys(self) -> dict[str, str | None]:
-        """Each planned stage's cache key, in order (what the published print is recorded with)."""
-        return {p.name: p.key for p in self.plans}
+        """Each planned stage's cache key, in order (what the published print is recorded with).
+
+        A stage that was not cached (:attr:`fabkit.artifact.Artifact.transient`) is recorded under a key no
+        build has, so that the next build, which runs it again, also publishes what it makes.
+        """
+        return {p.name: f"{p.key} not cached" if p.transient else p.key for p in self.plans}
 
     def artifact(self, name: str) -> Artifact:
         """The stage's artifact, from memory, the cache, or by running it."""
@@ -259,7 +265,12 @@ class Engine:
                 p.status = Status.FAILED
                 raise
         p.seconds = time.perf_counter() - t0
-        p.digest = self.cache.store(p.name, p.key, art, p.seconds)
+        p.transient = bool(art.transient)
+        if p.transient:
+            p.digest = artifact_digest(art)
+            self.notes.append(f"{p.name}: {art.transient}; not cached, so the next build runs it again")
+        else:
+            p.digest = self.cache.store(p.name, p.key, art, p.seconds)
         p.status = Status.REBUILT if p.corrupt else Status.RAN
         self.artifacts[p.name] = art
         self.on_stage(p)

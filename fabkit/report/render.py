@@ -43,7 +43,7 @@ COLOURS = {
 }
 
 
-def _pv():
+def load_pyvista():
     """pyvista set up for off-screen rendering, VTK's console chatter silenced."""
     import pyvista as pv
 
@@ -76,14 +76,14 @@ def _shot(pl) -> bytes:
 
 
 def _polydata(vertices: np.ndarray, faces: np.ndarray):
-    pv = _pv()
+    pv = load_pyvista()
     f = np.asarray(faces, dtype=np.int64)
     cells = np.hstack([np.full((len(f), 1), 3, dtype=np.int64), f]).ravel()
     return pv.PolyData(np.asarray(vertices, dtype=np.float64), cells)
 
 
 def _lines(points: np.ndarray, edges: np.ndarray):
-    pv = _pv()
+    pv = load_pyvista()
     e = np.asarray(edges, dtype=np.int64)
     cells = np.hstack([np.full((len(e), 1), 2, dtype=np.int64), e]).ravel()
     return pv.PolyData(np.asarray(points, dtype=np.float64), lines=cells)
@@ -115,7 +115,7 @@ def render_residual(positions: np.ndarray, faces: np.ndarray, edges: np.ndarray,
     bytes
         A PNG.
     """
-    pv = _pv()
+    pv = load_pyvista()
     err = 100.0 * np.abs(np.asarray(edge_residual, dtype=np.float64))
     top = 100.0 * _residual_clim(err / 100.0)
     pl = pv.Plotter(off_screen=True, window_size=list(size))
@@ -195,7 +195,7 @@ def render_model(uv: np.ndarray, model: str, edges: np.ndarray, edge_residual: n
     edges : (e, 2) int64
     edge_residual : (e,) float64, optional
     """
-    pv = _pv()
+    pv = load_pyvista()
     xy, title = to_disk(uv, model, recentre=True)
     pts = np.column_stack([xy, np.zeros(len(xy))])
     e = np.asarray(edges, dtype=np.int64)
@@ -238,7 +238,7 @@ def _face_colours(n_faces: int, marks: dict, strut_faces=None) -> np.ndarray:
 
 
 def _draw_print(pl, pm, marks: dict) -> None:
-    pv = _pv()
+    pv = load_pyvista()
     rgb = _face_colours(len(pm.faces), marks, pm.strut_faces)
     if len(pm.faces) > DRAW_MAX_FACES:
         import fast_simplification
@@ -305,7 +305,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
         ``"print"``: PNG of the three views; ``"islands"``: PNG of the layers
         where islands start (only when there are islands).
     """
-    pv = _pv()
+    pv = load_pyvista()
     pl = pv.Plotter(off_screen=True, window_size=list(size), shape=(1, 3), border=False)
     lo, hi = pm.bounds
     centre = 0.5 * (lo + hi)
@@ -336,7 +336,7 @@ def render_print_views(pm, marks: dict, printer: dict | None = None, size=(1200,
 
 def render_islands(pm, islands: list[dict], printer: dict | None = None, size=SIZE) -> bytes:
     """The print, translucent, with each island's start marked and labelled by layer and height."""
-    pv = _pv()
+    pv = load_pyvista()
     pl = pv.Plotter(off_screen=True, window_size=list(size))
     pl.set_background("white")
     pl.add_mesh(_polydata(pm.vertices, pm.faces), color=COLOURS["body"], opacity=0.35)
@@ -373,7 +373,7 @@ def render_colours(pm, face_labels: np.ndarray, label_names: list[str], extruder
     colours : list of str
         ``'#RRGGBB[AA]'`` of each label, as the 3MF carries them.
     """
-    pv = _pv()
+    pv = load_pyvista()
     labels = np.asarray(face_labels, np.int64)
     rgb_of = np.array([[int(c[i : i + 2], 16) for i in (1, 3, 5)] for c in colours], dtype=np.uint8).reshape(-1, 3)
     mesh = _polydata(pm.vertices, pm.faces)

@@ -242,7 +242,8 @@ def validate(
     info["print_legend"] = [name for name, _ in legend(run.marks, pm)]  # what the print views mark
     if errors:
         info["render_errors"] = errors
-    return Artifact(arrays=arrays, info=info)
+    why = f"pictures not made: {'; '.join(f'{k} ({v})' for k, v in errors.items())}" if errors else ""
+    return Artifact(arrays=arrays, info=info, transient=why)
 
 
 def _painting(final, upstream: Artifact | None) -> dict | None:
@@ -266,10 +267,18 @@ def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, 
     ``painted`` (from :func:`_painting`) adds ``colours``: the print in the
     colours of its regions, as the 3MF paints them.
     """
+    from fabkit.interrupt import held_interrupt
     from fabkit.mesh import EDGE
     from fabkit.report import render
 
     images: dict[str, bytes] = {}
+    try:
+        # VTK's import, cut short by Ctrl-C, fails as an ImportError (or crashes): the interrupt waits until it is done
+        with held_interrupt():
+            render.load_pyvista()
+    except ImportError as exc:
+        errors["pictures"] = f"{type(exc).__name__}: {exc}"
+        return images
     jobs = []
     if surface is not None and embed is not None:
         edges = surface.springs[surface.spring_kind == EDGE]
