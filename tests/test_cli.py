@@ -79,7 +79,7 @@ def test_ctrl_c_during_a_held_block_waits_for_its_end():
 
     import pytest
 
-    from fabkit.interrupt import held_interrupt
+    from fabkit.report.render import held_interrupt
 
     done = []
     with pytest.raises(KeyboardInterrupt):

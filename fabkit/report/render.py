@@ -20,6 +20,10 @@ Each returns PNG bytes (or a dict of them); :func:`png_arrays` and
 from __future__ import annotations
 
 import io
+import signal
+import threading
+from contextlib import contextmanager
+from typing import Iterator
 
 import numpy as np
 
@@ -44,18 +48,49 @@ COLOURS = {
 
 
 def load_pyvista():
-    """pyvista set up for off-screen rendering, VTK's console chatter silenced."""
-    import pyvista as pv
+    """pyvista set up for off-screen rendering, VTK's console chatter silenced.
 
-    pv.OFF_SCREEN = True
-    try:
-        import vtk
+    The first call imports VTK with Ctrl-C held (:func:`held_interrupt`).
+    """
+    with held_interrupt():
+        import pyvista as pv
 
-        vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
-        vtk.vtkObject.GlobalWarningDisplayOff()
-    except (ImportError, AttributeError):  # pragma: no cover - older VTK
-        pass
+        pv.OFF_SCREEN = True
+        try:
+            import vtk
+
+            vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
+            vtk.vtkObject.GlobalWarningDisplayOff()
+        except (ImportError, AttributeError):  # pragma: no cover - older VTK
+            pass
     return pv
+
+
+@contextmanager
+def held_interrupt() -> Iterator[None]:
+    """Run the block with SIGINT held; raise KeyboardInterrupt after it if one came.
+
+    An import of an extension module (VTK) that a KeyboardInterrupt cuts
+    short does not stop: the module's initialisation turns it into an
+    ImportError, which looks like a missing library, or the process crashes.
+    Held, the interrupt stops the build cleanly right after. Outside the
+    main thread (where signals cannot be handled) the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    came: list[int] = []
+
+    def hold(signum, frame) -> None:
+        came.append(signum)
+
+    before = signal.signal(signal.SIGINT, hold)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+    if came:
+        raise KeyboardInterrupt
 
 
 def _png(image: np.ndarray) -> bytes:

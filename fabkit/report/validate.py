@@ -267,15 +267,12 @@ def render_all(pm, marks, printer, surface, embed, edge_residual, errors: dict, 
     ``painted`` (from :func:`_painting`) adds ``colours``: the print in the
     colours of its regions, as the 3MF paints them.
     """
-    from fabkit.interrupt import held_interrupt
     from fabkit.mesh import EDGE
     from fabkit.report import render
 
     images: dict[str, bytes] = {}
     try:
-        # VTK's import, cut short by Ctrl-C, fails as an ImportError (or crashes): the interrupt waits until it is done
-        with held_interrupt():
-            render.load_pyvista()
+        render.load_pyvista()  # first, with Ctrl-C held: VTK's import cut short fails as an ImportError, or crashes
     except ImportError as exc:
         errors["pictures"] = f"{type(exc).__name__}: {exc}"
         return images
