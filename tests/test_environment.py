@@ -205,3 +205,39 @@ def test_a_cache_record_of_the_wrong_shape_is_rebuilt(copy, which, content):
         assert "thicken" in res.ran
     again = build(recipe, cache_dir=cache, prints_dir=prints)
     assert again.exit_code == 0 and again.ran == []
+
+
+@pytest.mark.parametrize("what", ["file", "link", "user's folder"])
+def test_a_print_folder_fabkit_cannot_replace_is_named_before_any_stage_runs(copy, what):
+    """prints/NAME as a file, a link, or a folder of the user's holding a file named like the print's:
+    refused in one line before the stages (with a thicker wall, thicken and after would run), the user's files untouched."""
+    cache, prints, recipe = copy
+    shutil.rmtree(prints / "tiny")
+    target = prints / "tiny"
+    if what == "file":
+        target.write_text("mine\n")
+    elif what == "link":
+        (prints / "elsewhere").mkdir()
+        os.symlink(prints / "elsewhere", target)
+    else:
+        target.mkdir()
+        (target / "tiny.stl").write_text("solid mine\n")
+        (target / "notes.txt").write_text("notes\n")
+    before = {str(p): p.read_bytes() for p in prints.rglob("*") if p.is_file()}
+    res = build(recipe, overrides=THICKER, cache_dir=cache, prints_dir=prints)
+    assert res.exit_code == 2
+    line = one_line(res.error)
+    assert f"{target}: cannot write (" in line and "nothing was built" in line, line
+    assert {"file": "is a file, not a folder", "link": "symbolic link", "user's folder": "it holds tiny.stl, which fabkit did not publish"}[what] in line
+    assert all(p.status == "pending" for p in res.stages)
+    assert {str(p): p.read_bytes() for p in prints.rglob("*") if p.is_file()} == before
+
+
+def test_a_users_folder_without_clashing_files_gets_the_print_beside_them(copy):
+    cache, prints, recipe = copy
+    shutil.rmtree(prints / "tiny")
+    (prints / "tiny").mkdir()
+    (prints / "tiny" / "photo.jpg").write_bytes(b"\xff\xd8")
+    res = build(recipe, cache_dir=cache, prints_dir=prints)
+    assert res.exit_code == 0, res.error
+    assert (prints / "tiny" / "tiny.stl").is_file() and (prints / "tiny" / "photo.jpg").read_bytes() == b"\xff\xd8"

@@ -6,10 +6,10 @@ Only such a folder is fabkit's to replace or remove; every other path under
 prints/ (the committed README, a user's own folder, a symbolic link) is left
 alone.
 
-A new print replaces the old one as a whole: the files are written into the
-sibling ``.NAME.fabkit-new/``, the old folder is renamed to
-``.NAME.fabkit-old/``, the new one to ``NAME/``, then the build record is
-written and the old folder removed. Files in the old folder that fabkit did
+A new print replaces the old one as a whole: the files and the build record
+are written into the sibling ``.NAME.fabkit-new/``, the old folder is renamed
+to ``.NAME.fabkit-old/``, the new one to ``NAME/``, and the old folder is
+removed. Files in the old folder that fabkit did
 not write (a slicer's G-code, notes) are linked into the new one first, so
 republishing never loses them. A build killed at any point leaves either the
 old print or the new one, never a mix: :func:`recover` (run under the lock
@@ -89,6 +89,31 @@ def has_record(folder: Path) -> bool:
     """Whether ``folder`` is a real folder (not a link) holding a build record: one fabkit published."""
     folder = Path(folder)
     return folder.is_dir() and not folder.is_symlink() and (folder / RECORD).is_file()
+
+
+def require_publishable(prints: Path, name: str, writes: set[str]) -> None:
+    """Raise OutputError unless a print can replace prints/NAME: it is missing, a folder fabkit
+    published, or a folder of the user's that holds none of the files ``writes`` names.
+
+    Checked before any stage runs (a link or a file there would otherwise stop the build at its
+    very end), and again under the lock: a user's own ``NAME.stl`` in a folder fabkit never
+    published is not overwritten.
+    """
+    folder = Path(prints) / name
+    if folder.is_symlink():
+        raise OutputError(folder, "it is a symbolic link: fabkit replaces a print's folder as a whole, and does not write through links")
+    if not os.path.lexists(folder):
+        return
+    if not folder.is_dir():
+        raise OutputError(folder, "is a file, not a folder")
+    if has_record(folder):
+        return
+    clash = sorted(f for f in writes if os.path.lexists(folder / f))
+    if clash:
+        shown = ", ".join(clash[:3]) + (f" and {len(clash) - 3} more" if len(clash) > 3 else "")
+        raise OutputError(
+            folder, f"it holds {shown}, which fabkit did not publish (the folder has no {RECORD}): move {'it' if len(clash) == 1 else 'them'}, or build under another name (--set name=...)"
+        )
 
 
 def _plain_name(fname) -> bool:
@@ -248,6 +273,10 @@ def replace(prints: Path, name: str, files: list[tuple[str, bytes]], keys: dict,
         os.mkdir(new)
         for fname, data in files:
             _write(new / fname, data)
+        # the files in writing order (the print first), as `fabkit build` lists them; in the new folder, so that
+        # prints/NAME/ never holds fabkit's files without the record that says they are fabkit's
+        record = {"keys": keys, "files": {f: {"size": len(d), "sha256": hashlib.sha256(d).hexdigest()} for f, d in files}}
+        _write(new / RECORD, json.dumps(record, indent=1).encode())
         previous = folder.is_dir() and not folder.is_symlink()
         if previous:
             _carry_foreign(folder, new, {f for f, _ in files} | set(owned) | _recorded(folder) | {RECORD})
@@ -256,9 +285,6 @@ def replace(prints: Path, name: str, files: list[tuple[str, bytes]], keys: dict,
             os.replace(folder, old)
         os.replace(new, folder)
         _fsync_dir(prints)
-        # the files in writing order (the print first), as `fabkit build` lists them
-        record = {"keys": keys, "files": {f: {"size": len(d), "sha256": hashlib.sha256(d).hexdigest()} for f, d in files}}
-        _write(folder / RECORD, json.dumps(record, indent=1).encode(), atomic=True)
         if previous:
             _remove_tree(old)
     except OSError as exc:
@@ -344,12 +370,7 @@ def _link_or_copy(src, dst) -> None:
         shutil.copy2(src, dst)
 
 
-def _write(path: Path, data: bytes, atomic: bool = False) -> None:
-    if atomic:
-        from fabkit.artifact import atomic_write_bytes
-
-        atomic_write_bytes(path, data)
-        return
+def _write(path: Path, data: bytes) -> None:
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     with os.fdopen(fd, "wb") as fh:
         fh.write(data)

@@ -32,6 +32,11 @@ Loader = Callable[[str], "Artifact"]
 RENDER_NAMES = ("residual", "poincare", "print", "islands", "colours")
 
 
+def written_by(name: str) -> set[str]:
+    """Every file name a build of NAME may write in prints/NAME/, the renders included."""
+    return set(outputs_for(name)) | {f"{n}.png" for n in RENDER_NAMES}
+
+
 def outputs_for(name: str) -> list[str]:
     """Every file name fabkit may write in prints/NAME/ (a print's and each target's); the renders aside."""
     from fabkit.stages import TARGETS
@@ -80,6 +85,7 @@ def publish(
             return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
     with printfolder.locked(prints, name):
         notes.extend(printfolder.recover(prints, name))
+        printfolder.require_publishable(prints, name, written_by(name))
         why, report = printfolder.verify(folder, keys, read="report.json")
         if why is None:  # another build published the same print while this one waited for the lock
             return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
@@ -92,8 +98,7 @@ def publish(
                 f"{folder}/ held a print that passed its checks, now replaced by this one, which does not; the cache keeps "
                 "the passing one: build the recipe as it was to publish it again in seconds"
             )
-        owned = set(outputs_for(recipe.name)) | {f"{n}.png" for n in RENDER_NAMES}
-        printfolder.replace(prints, name, files, keys, owned)
+        printfolder.replace(prints, name, files, keys, written_by(recipe.name))
     return [folder / f for f, _ in files], report, True
 
 

@@ -120,6 +120,11 @@ def build(
             require_writable(cache.root)
             if until is None:
                 require_writable(prints)
+        if until is None:
+            from fabkit.pipeline import printfolder
+            from fabkit.pipeline.publish import written_by
+
+            printfolder.require_publishable(prints, recipe.name, written_by(recipe.name))
     except OutputError as exc:
         result.ok, result.exit_code, result.error = False, exc.exit_code, f"{recipe.path}: {exc}; nothing was built"
         return result
