@@ -143,6 +143,10 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
                 console.print(f"  {p.name:9s} [yellow]would run[/]   {p.reason}")
             else:
                 console.print(f"  {p.name:9s} [dim]up to date[/]")
+        if res.publish_why:
+            console.print(f"  {'publish':9s} [yellow]would write[/] {res.folder}/ ({res.publish_why})")
+        elif res.publish_why == "":
+            console.print(f"  {'publish':9s} [dim]up to date[/]  {res.folder}/ holds this print")
         return
     if show_stages and not quiet:
         for p in res.stages:

@@ -163,7 +163,8 @@ def test_cli_build_twice_and_dry_run(tmp_path, tiny_recipe):
     assert (tmp_path / "prints" / "tiny" / "tiny.stl").exists()
     dry = subprocess.run(cmd + ["-n"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert dry.returncode == 0
-    assert dry.stdout.count("up to date") == len(ALL)
+    assert dry.stdout.count("up to date") == len(ALL) + 1  # every stage, and the folder
+    assert "prints/tiny/ holds this print" in dry.stdout
     forced = subprocess.run(cmd + ["--force", "--until", "surface", "-q"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
     assert forced.returncode == 0, forced.stderr
 
@@ -248,3 +249,25 @@ def test_explain_names_the_prints_folder_it_was_given(built, tmp_path):
     assert res.exit_code == 0, res.output
     assert f"({tmp_path / 'elsewhere' / 'tiny'}/)" in res.output
     assert "(prints/tiny/)" not in res.output
+
+
+def test_explain_says_whether_the_print_folder_would_be_written(built, tmp_path):
+    tmp, recipe, first = built
+    assert run(recipe, tmp).ran == []
+    assert run(recipe, tmp, explain=True).publish_why == ""  # holds this print
+    assert run(recipe, tmp, explain=True, overrides=["thicken.thickness_mm=1.9"]).publish_why == "the stages that run make a new print"
+    assert run(recipe, tmp, explain=True, overrides=["thicken.thickness_mm=2"]).publish_why == "built from other stage results"  # cached, not published
+    elsewhere = build(recipe, cache_dir=tmp / "cache", prints_dir=tmp_path / "prints", explain=True)
+    assert elsewhere.publish_why == "not published yet" and not (tmp_path / "prints").exists()
+    shutil.copytree(tmp / "prints", tmp_path / "prints")
+    (tmp_path / "prints" / "tiny" / "tiny.3mf").unlink()
+    missing = build(recipe, cache_dir=tmp / "cache", prints_dir=tmp_path / "prints", explain=True)
+    assert missing.publish_why == "tiny.3mf is missing"
+    assert not (tmp_path / "prints" / "tiny" / "tiny.3mf").exists()  # explaining writes nothing
+    proc = subprocess.run(
+        [sys.executable, "-m", "fabkit", "build", str(recipe), "-n", "--cache", str(tmp / "cache"), "--prints", str(tmp_path / "prints")],
+        capture_output=True, encoding="utf-8", errors="replace", timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    said = " ".join(proc.stdout.split())  # long paths wrap
+    assert re.search(r"publish would write \S*tiny/ \(tiny\.3mf is missing\)", said), proc.stdout

@@ -44,6 +44,8 @@ class BuildResult:
     published: bool = False
     notes: list[str] = field(default_factory=list)
     folder: Path | None = None  # prints/NAME/, where the outputs go
+    #: --explain: why prints/NAME/ would be written ("" when it already holds this build, None when nothing is published)
+    publish_why: str | None = None
 
     @property
     def ran(self) -> list[str]:
@@ -114,6 +116,9 @@ def build(
     result.stages = plans
     result.folder = prints / recipe.name
     if explain:
+        if until is None:
+            published = _published(plans, until, result.folder)
+            result.publish_why = "the stages that run make a new print" if published is None else (published[0] or "")
         return result
     try:
         if any(p.run for p in plans):  # a build with nothing to run writes nothing to the cache
