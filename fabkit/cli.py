@@ -286,7 +286,17 @@ def clean(name, cache_dir, prints_dir) -> None:
 
 
 def main() -> None:
-    cli(prog_name="fabkit")
+    """The ``fabkit`` command. Ctrl-C anywhere (while modules load, before a command's own handling) is
+    ``fabkit: interrupted`` and exit 130, not click's ``Aborted!`` and exit 1, which means a check failed."""
+    try:
+        code = cli.main(prog_name="fabkit", standalone_mode=False)
+    except click.exceptions.Abort:  # click's name for a KeyboardInterrupt
+        _err("fabkit: interrupted")
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

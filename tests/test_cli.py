@@ -91,3 +91,25 @@ def test_ctrl_c_during_a_held_block_waits_for_its_end():
     with held_interrupt():  # nothing came: nothing raised
         done.append("quiet")
     assert done[-1] == "quiet"
+
+
+def test_ctrl_c_outside_a_commands_own_handling_is_exit_130(monkeypatch, capsys):
+    """Click turns a KeyboardInterrupt into 'Aborted!' and exit 1, which fabkit documents as a failing check."""
+    import pytest
+
+    from fabkit import cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.cli.commands["recipes"], "callback", interrupted)
+    monkeypatch.setattr("sys.argv", ["fabkit", "recipes"])
+    with pytest.raises(SystemExit) as exit_:
+        cli.main()
+    assert exit_.value.code == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "fabkit: interrupted"
+    for argv, code in ((["fabkit", "--version"], 0), (["fabkit", "no-such-command"], 2)):
+        monkeypatch.setattr("sys.argv", argv)
+        with pytest.raises(SystemExit) as exit_:
+            cli.main()
+        assert exit_.value.code == code
