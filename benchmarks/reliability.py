@@ -116,6 +116,12 @@ CASES = [
     Case("14", "check --set bed_mm=abc", "fabkit check box.stl --set bed_mm=abc", "exit 3", 2, "test_checkfile.py"),
     Case("14", "check --set min_wall_mm=.nan", "fabkit check box.stl --set min_wall_mm=.nan", "accepted", 2, "test_checkfile.py"),
     Case("15", "check a FIFO", "timeout 60 fabkit check fifo.stl", "blocked forever", 2, "test_checkfile.py"),
+    Case("·", "check: ASCII STL named 'solid Würfel' (UTF-8)", "fabkit check wurfel.stl", "'binary STL truncated: its header promises 840,970,286 triangles'", 0, "test_checkfile.py", show="printable"),
+    Case("·", "check: ASCII STL after a byte-order mark", "fabkit check bom.stl", "'binary STL truncated: its header promises 840,970,286 triangles'", 0, "test_checkfile.py", show="printable"),
+    Case("·", "check: a text file renamed .stl", "fabkit check words.stl", "'binary STL truncated: its header promises 1,852,795,936 triangles'", 2, "test_checkfile.py"),
+    Case("·", "check: binary STL with 3 bytes appended", "fabkit check trail.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
+    Case("·", "check: binary STL whose header count is 0", "fabkit check zero.stl", "'not a mesh (no triangles in the file)'", 0, "test_checkfile.py", show="note"),
+    Case("·", "check: ASCII STL cut in half", "fabkit check half.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),
@@ -159,6 +165,15 @@ def scratch_project(root: Path) -> None:
     (root / "box.stl").write_bytes(box)
     (root / "huge.stl").write_bytes(stl_bytes(v * 1e30, f))
     (root / "cut.stl").write_bytes(box[: 84 + 50 * 5])
+    import trimesh
+
+    text = trimesh.exchange.stl.export_stl_ascii(trimesh.Trimesh(v, f, process=False))
+    (root / "wurfel.stl").write_bytes(text.replace("solid", "solid Würfel", 1).encode("utf-8"))
+    (root / "bom.stl").write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    (root / "words.stl").write_text("Some notes about the print, long enough to pass for an 84-byte STL header.\n" * 3)
+    (root / "trail.stl").write_bytes(box + b"\n\n\0")
+    (root / "zero.stl").write_bytes(box[:80] + bytes(4) + box[84:])
+    (root / "half.stl").write_text("\n".join(text.splitlines()[: len(text.splitlines()) // 2]) + "\n")
     nan = bytearray(box)
     nan[84 + 50 * 3 + 12 : 84 + 50 * 3 + 16] = np.float32(np.nan).tobytes()
     (root / "nan.stl").write_bytes(bytes(nan))

@@ -10,6 +10,7 @@ fails; unusable input raises :class:`~fabkit.errors.InputError` (exit 2).
 from __future__ import annotations
 
 import stat
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,20 +27,45 @@ MESH_SUFFIXES = (".stl", ".3mf", ".obj", ".ply", ".off", ".glb", ".gltf")
 COORD_LIMIT_MM = 1e9
 
 
+@dataclass
+class MeshFile:
+    """A mesh file as read: welded vertices and faces, and what was assumed to read it.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float64, the file's unit (mm for STL by convention)
+    faces : (m, 3) int64
+    notes : list of str
+        Shown beside the report (a binary STL header's count of 0 read past).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    notes: list[str] = field(default_factory=list)
+
+
 def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Read a mesh file into welded vertices and faces.
+    """Read a mesh file into welded vertices and faces; see :func:`read_mesh_file`.
 
     Returns
     -------
     vertices : (n, 3) float64, the file's unit (mm for STL by convention)
     faces : (m, 3) int64
+    """
+    mesh = read_mesh_file(path)
+    return mesh.vertices, mesh.faces
+
+
+def read_mesh_file(path: str | Path) -> MeshFile:
+    """Read a mesh file, welding its vertices.
 
     Raises
     ------
     InputError
         Missing, unreadable or not a regular file (a FIFO would block the
-        read), not a mesh, no triangles, a binary STL shorter than its header
-        says, a triangle with NaN or infinite coordinates (named), or
+        read), not a mesh, no triangles, an STL that is neither binary nor
+        ASCII or is malformed (:func:`fabkit.io.stlread.read_stl_triangles`
+        names how), a triangle with NaN or infinite coordinates (named), or
         coordinates past :data:`COORD_LIMIT_MM`.
     """
     p = Path(path)
@@ -62,8 +88,29 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"{p}: unreadable ({exc.strerror})") from None
     if not data:
         raise InputError(f"{p}: not a mesh (the file is empty)")
+    notes: list[str] = []
     if suffix == ".stl":
-        _check_binary_stl(p, data)
+        from fabkit.io.stlread import StlError, read_stl_triangles
+
+        try:
+            triangles, notes = read_stl_triangles(data)
+        except StlError as exc:
+            raise InputError(f"{p}: {exc}") from None
+        vertices = triangles.reshape(-1, 3)
+        faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
+    else:
+        vertices, faces = _read_with_trimesh(p)
+    import trimesh
+
+    if len(faces) == 0:
+        raise InputError(f"{p}: not a mesh (no triangles in the file)")
+    _check_coordinates(p, vertices[faces])
+    welded = trimesh.Trimesh(vertices, faces, process=True)
+    return MeshFile(np.asarray(welded.vertices, dtype=np.float64), np.asarray(welded.faces, dtype=np.int64), notes)
+
+
+def _read_with_trimesh(p: Path) -> tuple[np.ndarray, np.ndarray]:
+    """3MF, OBJ, PLY, ... through trimesh, unwelded: vertices (n, 3) float64 and faces (m, 3) int64, possibly empty."""
     import trimesh
 
     try:
@@ -74,41 +121,9 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"{p}: not a mesh that can be read ({first})") from None
     faces = getattr(mesh, "faces", None)
     vertices = getattr(mesh, "vertices", None)
-    if faces is None or vertices is None or len(faces) == 0:
-        raise InputError(f"{p}: not a mesh (no triangles in the file)")
-    vertices = np.asarray(vertices, dtype=np.float64)
-    faces = np.asarray(faces, dtype=np.int64)
-    _check_coordinates(p, vertices[faces])
-    welded = trimesh.Trimesh(vertices, faces, process=True)
-    return np.asarray(welded.vertices, dtype=np.float64), np.asarray(welded.faces, dtype=np.int64)
-
-
-def _check_binary_stl(p: Path, data: bytes) -> None:
-    """Refuse a binary STL with fewer triangles than its header promises, or unusable coordinates, by name."""
-    if len(data) < 84:
-        if not data.lstrip().lower().startswith(b"solid"):
-            raise InputError(f"{p}: not a mesh (binary STL needs at least 84 bytes, the file has {len(data)})")
-        return
-    count = int.from_bytes(data[80:84], "little")
-    expected = 84 + 50 * count
-    if len(data) == expected:
-        from fabkit.io.stl import parse_records
-
-        _check_coordinates(p, parse_records(data))
-        return
-    if _looks_like_text(data):
-        return  # ASCII STL: trimesh reads it, and the coordinates are checked after
-    if len(data) < expected:
-        whole = (len(data) - 84) // 50
-        raise InputError(
-            f"{p}: binary STL truncated: its header promises {count:,} triangles ({expected:,} bytes), "
-            f"the file holds {len(data):,} bytes, {whole:,} whole triangles"
-        )
-
-
-def _looks_like_text(data: bytes) -> bool:
-    head = data[:2048]
-    return head.lstrip().lower().startswith(b"solid") and all(32 <= b < 127 or b in (9, 10, 13) for b in head)
+    if faces is None or vertices is None:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    return np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
 
 
 def _check_coordinates(p: Path, triangles: np.ndarray) -> None:
@@ -162,7 +177,8 @@ def check_file(
     dict
         ``file``, ``mesh`` (vertex and face counts, bounds in mm), ``checks``
         (list of check entries), ``ok`` (no check fails), ``printer`` (the
-        resolved limits), ``material``, and ``images`` when ``renders``.
+        resolved limits), ``material``, ``notes`` (what was assumed to read
+        the file, as sentences) and ``images`` when ``renders``.
 
     Raises
     ------
@@ -179,7 +195,8 @@ def check_file(
     mat = resolve_material(material, source="--material", profile=profile)
     from fabkit.meshops.manifold import NotASolid
 
-    vertices, faces = load_mesh(path)
+    loaded = read_mesh_file(path)
+    vertices, faces = loaded.vertices, loaded.faces
     pm = PrintMesh(vertices, faces, name=Path(path).name)
     try:
         run = run_checks(pm, limits, mat, slicer=slicer)
@@ -192,6 +209,7 @@ def check_file(
         "ok": run.ok,
         "printer": limits,
         "material": mat,
+        "notes": loaded.notes,
     }
     if renders:
         from fabkit.report.render import render_print_views

@@ -219,6 +219,8 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
     else:
         from fabkit.report.summary import print_summary
 
+        for note in report.get("notes", []):
+            console.print(f"  [yellow]note[/]: {note}")
         print_summary(console, report)
     sys.exit(ExitCode.OK if report.get("ok") else ExitCode.FAILED)
 

@@ -252,3 +252,92 @@ def test_a_fifo_is_refused_not_waited_on(tmp_path):
     proc = _cli("check", str(fifo), timeout=60)
     assert proc.returncode == 2
     assert "not a regular file" in _one_line(proc)
+
+
+def _ascii_box(name="box"):
+    """The 20 mm box as ASCII STL text, its solid called ``name``."""
+    v, f = S.box()
+    text = trimesh.exchange.stl.export_stl_ascii(trimesh.Trimesh(v, f, process=False))
+    return text.replace("solid", f"solid {name}", 1).replace("endsolid", f"endsolid {name}", 1)
+
+
+@pytest.mark.parametrize(
+    "prefix, name",
+    [(b"", "W\u00fcrfel"), (b"\xef\xbb\xbf", "box"), (b"\xef\xbb\xbf  \n", "\u7acb\u65b9\u4f53")],
+    ids=["utf8-name", "bom", "bom-space-cjk"],
+)
+def test_ascii_stl_with_a_utf8_name_or_bom_is_read(tmp_path, prefix, name):
+    """Such a file was taken for a binary STL whose header promised 825 million triangles (exit 2)."""
+    path = tmp_path / "box.stl"
+    path.write_bytes(prefix + _ascii_box(name).encode("utf-8"))
+    report = check_file(path)
+    assert report["mesh"]["faces"] == 12
+    np.testing.assert_allclose(report["mesh"]["bounds_mm"], [[0, 0, 0], [20, 20, 20]])
+
+
+def test_a_binary_stl_whose_header_starts_with_solid_is_read_as_binary(tmp_path):
+    from fabkit.io.stl import stl_bytes
+
+    v, f = S.box()
+    data = stl_bytes(np.asarray(v, float), f)
+    path = tmp_path / "sw.stl"
+    path.write_bytes(b"solid part exported by a CAD program".ljust(80, b" ") + data[80:])
+    assert check_file(path)["mesh"]["faces"] == 12
+
+
+def test_a_text_file_named_stl_is_neither_binary_nor_ascii(tmp_path):
+    path = tmp_path / "notes.stl"
+    text = "Some notes about the print, long enough to pass for an 84-byte binary header and more.\n" * 3
+    path.write_text(text)
+    count = int.from_bytes(text.encode()[80:84], "little")
+    with pytest.raises(InputError) as info:
+        load_mesh(path)
+    message = str(info.value)
+    assert f"neither a binary STL (size {len(text):,} does not match the {count:,} triangles" in message, message
+    assert "nor an ASCII STL (it does not start with 'solid')" in message, message
+    assert "truncated" not in message
+
+
+def test_trailing_bytes_after_a_binary_stl_are_named(tmp_path):
+    """A valid binary STL with 3 bytes appended was 'not a mesh (no triangles in the file)'."""
+    path = _stl_with(tmp_path, "trail.stl", lambda v: None)
+    path.write_bytes(path.read_bytes() + b"\n\n\0")
+    proc = _cli("check", str(path))
+    assert proc.returncode == 2
+    line = _one_line(proc)
+    assert "binary STL with 3 bytes after its 12 triangles: expected 684 bytes" in line and "the file has 687" in line, line
+
+
+def test_a_header_count_of_zero_reads_the_triangles_the_size_holds(tmp_path):
+    """As admesh does; the file was 'not a mesh (no triangles in the file)'."""
+    path = _stl_with(tmp_path, "zero.stl", lambda v: None)
+    data = bytearray(path.read_bytes())
+    data[80:84] = bytes(4)
+    path.write_bytes(bytes(data))
+    report = check_file(path)
+    assert report["ok"] and report["mesh"]["faces"] == 12
+    assert report["notes"] == ["the binary STL's header gives 0 triangles, its size 684 bytes holds 12: read those (as admesh does)"]
+    solid = {c["name"]: c for c in report["checks"]}["solid"]
+    np.testing.assert_allclose(solid["volume_mm3"], 20.0**3)
+
+
+def test_a_half_truncated_ascii_stl_says_where_it_ends(tmp_path):
+    """It was 'not a mesh (no triangles in the file)'."""
+    lines = _ascii_box().splitlines()
+    cut = next(i for i, ln in enumerate(lines) if ln.strip().startswith("vertex") and i > len(lines) // 2)
+    path = tmp_path / "cut.stl"
+    path.write_text("\n".join(lines[: cut + 1]) + "\n")
+    begun = sum(ln.strip().startswith("facet") for ln in lines[: cut + 1])
+    with pytest.raises(InputError) as info:
+        load_mesh(path)
+    assert f"ASCII STL cut short: it ends at line {cut + 1}, inside facet {begun}, without 'endsolid'" in str(info.value), str(info.value)
+
+
+def test_an_ascii_facet_with_two_vertices_is_named_by_line(tmp_path):
+    lines = _ascii_box().splitlines()
+    third = [i for i, ln in enumerate(lines) if ln.strip().startswith("vertex")][14]  # facet 5's third vertex
+    path = tmp_path / "two.stl"
+    path.write_text("\n".join(lines[:third] + lines[third + 1 :]) + "\n")
+    facet_line = max(i for i, ln in enumerate(lines[:third]) if ln.strip().startswith("facet")) + 1
+    with pytest.raises(InputError, match=f"line {facet_line}: facet 5 has 2 vertices; expected 3"):
+        load_mesh(path)
