@@ -16,6 +16,7 @@ first line it printed.
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import shlex
 import shutil
@@ -23,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -122,6 +124,7 @@ CASES = [
     Case("·", "check: binary STL with 3 bytes appended", "fabkit check trail.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
     Case("·", "check: binary STL whose header count is 0", "fabkit check zero.stl", "'not a mesh (no triangles in the file)'", 0, "test_checkfile.py", show="note"),
     Case("·", "check: ASCII STL cut in half", "fabkit check half.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
+    Case("·", "check: a 3MF with <model unit=\"inch\">", "fabkit check inch.3mf", "the inch figures reported as mm (a 20 inch box as 20 mm)", 0, "test_checkfile.py", show="note"),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),
@@ -174,6 +177,13 @@ def scratch_project(root: Path) -> None:
     (root / "trail.stl").write_bytes(box + b"\n\n\0")
     (root / "zero.stl").write_bytes(box[:80] + bytes(4) + box[84:])
     (root / "half.stl").write_text("\n".join(text.splitlines()[: len(text.splitlines()) // 2]) + "\n")
+    from fabkit.io.threemf import threemf_bytes
+
+    package = io.BytesIO(threemf_bytes(v, f))
+    with zipfile.ZipFile(package) as src, zipfile.ZipFile(root / "inch.3mf", "w") as dst:
+        for part in src.namelist():
+            body = src.read(part)
+            dst.writestr(part, body.replace(b'unit="millimeter"', b'unit="inch"') if part.endswith(".model") else body)
     nan = bytearray(box)
     nan[84 + 50 * 3 + 12 : 84 + 50 * 3 + 16] = np.float32(np.nan).tobytes()
     (root / "nan.stl").write_bytes(bytes(nan))

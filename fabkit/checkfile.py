@@ -33,10 +33,11 @@ class MeshFile:
 
     Attributes
     ----------
-    vertices : (n, 3) float64, the file's unit (mm for STL by convention)
+    vertices : (n, 3) float64, mm (STL, OBJ, PLY carry no unit: read as mm; a 3MF's unit is converted)
     faces : (m, 3) int64
     notes : list of str
-        Shown beside the report (a binary STL header's count of 0 read past).
+        Shown beside the report (a binary STL header's count of 0 read past,
+        a 3MF's unit converted to mm).
     """
 
     vertices: np.ndarray
@@ -49,7 +50,7 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    vertices : (n, 3) float64, the file's unit (mm for STL by convention)
+    vertices : (n, 3) float64, mm (a 3MF's unit converted; STL, OBJ and PLY are read as mm)
     faces : (m, 3) int64
     """
     mesh = read_mesh_file(path)
@@ -99,7 +100,10 @@ def read_mesh_file(path: str | Path) -> MeshFile:
         vertices = triangles.reshape(-1, 3)
         faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
     else:
-        vertices, faces = _read_with_trimesh(p)
+        vertices, faces, unit = _read_with_trimesh(p)
+        if suffix == ".3mf" and unit is not None and unit not in ("millimeter", "millimeters", "mm"):
+            vertices = vertices * _mm_per_unit(p, unit)
+            notes.append(f"the 3MF's unit is {unit}: read as {_mm_per_unit(p, unit):g} mm per unit, as slicers do")
     import trimesh
 
     if len(faces) == 0:
@@ -109,8 +113,26 @@ def read_mesh_file(path: str | Path) -> MeshFile:
     return MeshFile(np.asarray(welded.vertices, dtype=np.float64), np.asarray(welded.faces, dtype=np.int64), notes)
 
 
-def _read_with_trimesh(p: Path) -> tuple[np.ndarray, np.ndarray]:
-    """3MF, OBJ, PLY, ... through trimesh, unwelded: vertices (n, 3) float64 and faces (m, 3) int64, possibly empty."""
+#: The units a 3MF's ``<model unit=...>`` may name (3MF core specification 1.3), in mm.
+THREEMF_UNITS_MM = {"micron": 1e-3, "millimeter": 1.0, "centimeter": 10.0, "inch": 25.4, "foot": 304.8, "meter": 1000.0}
+
+
+def _mm_per_unit(p: Path, unit: str) -> float:
+    if unit not in THREEMF_UNITS_MM:
+        raise InputError(f"{p}: the 3MF's unit is {unit!r}; expected one of {', '.join(THREEMF_UNITS_MM)}")
+    return THREEMF_UNITS_MM[unit]
+
+
+def _read_with_trimesh(p: Path) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """3MF, OBJ, PLY, ... through trimesh, unwelded.
+
+    Returns
+    -------
+    vertices : (n, 3) float64, the file's unit
+    faces : (m, 3) int64, possibly empty
+    unit : str or None
+        The unit trimesh read from the file (a 3MF's ``<model unit=...>``), None when it names none.
+    """
     import trimesh
 
     try:
@@ -122,8 +144,9 @@ def _read_with_trimesh(p: Path) -> tuple[np.ndarray, np.ndarray]:
     faces = getattr(mesh, "faces", None)
     vertices = getattr(mesh, "vertices", None)
     if faces is None or vertices is None:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    return np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), None
+    unit = getattr(mesh, "units", None)
+    return np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64), str(unit) if unit else None
 
 
 def _check_coordinates(p: Path, triangles: np.ndarray) -> None:

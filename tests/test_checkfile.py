@@ -341,3 +341,61 @@ def test_an_ascii_facet_with_two_vertices_is_named_by_line(tmp_path):
     facet_line = max(i for i, ln in enumerate(lines[:third]) if ln.strip().startswith("facet")) + 1
     with pytest.raises(InputError, match=f"line {facet_line}: facet 5 has 2 vertices; expected 3"):
         load_mesh(path)
+
+
+def _threemf_in(tmp_path, unit, size=(2.0, 3.0, 4.0)):
+    """fabkit's own 3MF of a box ``size`` (in the file's unit), its <model unit> set to ``unit`` (None: fabkit's own)."""
+    from fabkit.io.threemf import threemf_bytes
+
+    v, f = S.box(size)
+    data = threemf_bytes(np.asarray(v, float), np.asarray(f))
+    path = tmp_path / f"box-{unit}.3mf"
+    if unit is None:
+        path.write_bytes(data)
+        return path
+    import io
+    import zipfile
+
+    src, out = zipfile.ZipFile(io.BytesIO(data)), io.BytesIO()
+    with zipfile.ZipFile(out, "w") as dst:
+        for name in src.namelist():
+            part = src.read(name)
+            if name.endswith(".model"):
+                assert part.count(b'unit="millimeter"') == 1
+                part = part.replace(b'unit="millimeter"', f'unit="{unit}"'.encode())
+            dst.writestr(name, part)
+    path.write_bytes(out.getvalue())
+    return path
+
+
+@pytest.mark.parametrize("unit, mm", [("micron", 1e-3), ("millimeter", 1.0), ("centimeter", 10.0), ("inch", 25.4), ("foot", 304.8), ("meter", 1000.0)])
+def test_a_3mf_unit_is_converted_to_mm(tmp_path, unit, mm):
+    """A 3MF in inches was checked as if its numbers were mm (a 2 x 3 x 4 inch box as 2 x 3 x 4 mm)."""
+    from fabkit.checkfile import read_mesh_file
+
+    loaded = read_mesh_file(_threemf_in(tmp_path, unit))
+    extents = loaded.vertices.max(axis=0) - loaded.vertices.min(axis=0)
+    np.testing.assert_allclose(extents, np.array([2.0, 3.0, 4.0]) * mm, rtol=1e-6)
+    assert bool(loaded.notes) == (unit != "millimeter")
+
+
+def test_an_inch_3mf_is_reported_in_mm(tmp_path):
+    report = check_file(_threemf_in(tmp_path, "inch", size=(1.0, 1.0, 1.0)))
+    np.testing.assert_allclose(np.ptp(np.array(report["mesh"]["bounds_mm"]), axis=0), [25.4, 25.4, 25.4], rtol=1e-6)
+    assert report["notes"] == ["the 3MF's unit is inch: read as 25.4 mm per unit, as slicers do"]
+    solid = {c["name"]: c for c in report["checks"]}["solid"]
+    np.testing.assert_allclose(solid["volume_mm3"], 25.4**3, rtol=1e-6)
+
+
+def test_fabkits_own_3mf_reads_as_its_stl(tmp_path):
+    """fabkit writes unit="millimeter": the numbers stay as they are."""
+    a = check_file(_threemf_in(tmp_path, None, size=(20.0, 20.0, 20.0)))
+    b = check_file(write(tmp_path, "box.stl", S.box((20.0, 20.0, 20.0))))
+    assert a["notes"] == [] and a["mesh"]["faces"] == b["mesh"]["faces"]
+    np.testing.assert_allclose(a["mesh"]["bounds_mm"], b["mesh"]["bounds_mm"])
+    assert [c["status"] for c in a["checks"]] == [c["status"] for c in b["checks"]]
+
+
+def test_an_unknown_3mf_unit_is_named(tmp_path):
+    with pytest.raises(InputError, match="the 3MF's unit is 'parsec'; expected one of micron, millimeter"):
+        load_mesh(_threemf_in(tmp_path, "parsec"))
