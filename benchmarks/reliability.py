@@ -125,6 +125,7 @@ CASES = [
     Case("·", "check: binary STL whose header count is 0", "fabkit check zero.stl", "'not a mesh (no triangles in the file)'", 0, "test_checkfile.py", show="note"),
     Case("·", "check: ASCII STL cut in half", "fabkit check half.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
     Case("·", "check: a 3MF with <model unit=\"inch\">", "fabkit check inch.3mf", "the inch figures reported as mm (a 20 inch box as 20 mm)", 0, "test_checkfile.py", show="note"),
+    Case("·", "check: a cube centred on the origin (OpenSCAD center=true)", "fabkit check centred.stl", "'fails fit: lowest point at z -10.000 mm: the bed cuts the part', exit 1", 0, "test_checkfile.py", show="printable"),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),
@@ -184,6 +185,7 @@ def scratch_project(root: Path) -> None:
         for part in src.namelist():
             body = src.read(part)
             dst.writestr(part, body.replace(b'unit="millimeter"', b'unit="inch"') if part.endswith(".model") else body)
+    (root / "centred.stl").write_bytes(stl_bytes(v - v.mean(axis=0), f))
     nan = bytearray(box)
     nan[84 + 50 * 3 + 12 : 84 + 50 * 3 + 16] = np.float32(np.nan).tobytes()
     (root / "nan.stl").write_bytes(bytes(nan))

@@ -198,7 +198,10 @@ def check_file(
     Returns
     -------
     dict
-        ``file``, ``mesh`` (vertex and face counts, bounds in mm), ``checks``
+        ``file``, ``mesh`` (vertex and face counts, the file's bounds in mm),
+        ``placement`` (``offset_mm``, the shift that stood the part on the bed
+        and centred it there, as a slicer places it, and its ``bounds_mm`` there:
+        the checks and the positions in their messages are on the bed), ``checks``
         (list of check entries), ``ok`` (no check fails), ``printer`` (the
         resolved limits), ``material``, ``notes`` (what was assumed to read
         the file, as sentences) and ``images`` when ``renders``.
@@ -220,14 +223,22 @@ def check_file(
 
     loaded = read_mesh_file(path)
     vertices, faces = loaded.vertices, loaded.faces
-    pm = PrintMesh(vertices, faces, name=Path(path).name)
+    offset = bed_placement(vertices, limits["bed_mm"])
+    pm = PrintMesh(vertices + offset, faces, name=Path(path).name)
     try:
         run = run_checks(pm, limits, mat, slicer=slicer)
     except NotASolid as exc:  # the checks build the solid from the file: manifold3d refused it
         raise InputError(f"{path}: not a mesh that can be used: manifold3d refuses it ({exc.status})") from None
+    moved = placement_phrase(float(offset[2]))
+    if moved:
+        for entry in run.checks:
+            if entry["name"] == "fit":
+                entry["message"] += f"; {moved}"
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     report: dict[str, Any] = {
         "file": str(path),
-        "mesh": {"vertices": int(len(vertices)), "faces": int(len(faces)), "bounds_mm": pm.bounds.tolist()},
+        "mesh": {"vertices": int(len(vertices)), "faces": int(len(faces)), "bounds_mm": [lo.tolist(), hi.tolist()]},
+        "placement": {"offset_mm": offset.tolist(), "bounds_mm": pm.bounds.tolist()},
         "checks": run.checks,
         "ok": run.ok,
         "printer": limits,
@@ -239,6 +250,35 @@ def check_file(
 
         report["images"] = render_print_views(pm, run.marks, limits)
     return report
+
+
+def bed_placement(vertices: np.ndarray, bed_mm) -> np.ndarray:
+    """The shift that places a part as a slicer does: lowest point on z = 0, bounding box centred on the bed.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, mm
+    bed_mm : (3,) float, mm
+        The build volume; the bed spans [0, x] x [0, y].
+
+    Returns
+    -------
+    (3,) float64, mm
+        Added to every vertex.
+    """
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    bed = np.asarray(bed_mm, dtype=np.float64)
+    return np.array([bed[0] / 2 - (lo[0] + hi[0]) / 2, bed[1] / 2 - (lo[1] + hi[1]) / 2, -lo[2]])
+
+
+def placement_phrase(dz_mm: float) -> str:
+    """How the part moved in z to stand on the bed, for the fit check's message; empty when it stood there (``BED_Z_TOL_MM``)."""
+    from fabkit.report.limits import BED_Z_TOL_MM
+
+    if abs(dz_mm) <= BED_Z_TOL_MM:
+        return ""
+    way = "lifted" if dz_mm > 0 else "dropped"
+    return f"{way} {abs(dz_mm):.{1 if abs(dz_mm) >= 0.1 else 3}f} mm onto the bed, as a slicer places it"
 
 
 def exit_code(report: dict) -> int:

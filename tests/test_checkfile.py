@@ -399,3 +399,37 @@ def test_fabkits_own_3mf_reads_as_its_stl(tmp_path):
 def test_an_unknown_3mf_unit_is_named(tmp_path):
     with pytest.raises(InputError, match="the 3MF's unit is 'parsec'; expected one of micron, millimeter"):
         load_mesh(_threemf_in(tmp_path, "parsec"))
+
+
+@pytest.mark.parametrize("shift, words", [((0.0, 0.0, -10.0), "lifted 10.0 mm onto the bed"), ((-300.0, 40.0, 50.0), "dropped 50.0 mm onto the bed")])
+def test_a_part_off_the_bed_is_placed_as_a_slicer_places_it(tmp_path, shift, words):
+    """An OpenSCAD center=true cube failed fit ('lowest point at z -10.000 mm: the bed cuts the part'), so did one at z 50."""
+    v, f = S.box((20.0, 20.0, 20.0))
+    moved = write(tmp_path, "moved.stl", (np.asarray(v, float) + shift, f))
+    report = check_file(moved)
+    fit = {c["name"]: c for c in report["checks"]}["fit"]
+    assert fit["status"] == "pass" and fit["message"].endswith(f"standing on z = 0; {words}, as a slicer places it"), fit["message"]
+    np.testing.assert_allclose(report["mesh"]["bounds_mm"], [np.add([0, 0, 0], shift), np.add([20, 20, 20], shift)])
+    bed = np.array(report["printer"]["bed_mm"])
+    np.testing.assert_allclose(report["placement"]["bounds_mm"], [[bed[0] / 2 - 10, bed[1] / 2 - 10, 0], [bed[0] / 2 + 10, bed[1] / 2 + 10, 20]])
+    np.testing.assert_allclose(np.add(report["placement"]["offset_mm"], shift), [bed[0] / 2 - 10, bed[1] / 2 - 10, 0])
+    # wherever the file puts it, the checks see the same print
+    at_origin = check_file(write(tmp_path, "origin.stl", (v, f)))
+    assert "onto the bed" not in {c["name"]: c for c in at_origin["checks"]}["fit"]["message"]
+    for a, b in zip(report["checks"], at_origin["checks"]):
+        assert (a["name"], a["status"]) == (b["name"], b["status"])
+        if isinstance(a["value"], (int, float)):
+            np.testing.assert_allclose(a["value"], b["value"], rtol=1e-9, atol=1e-9)
+
+
+def test_the_validate_stage_does_not_place_its_print(tmp_path):
+    """The placement is check's alone: the checks the build's validate stage runs still fail a print below the bed."""
+    from fabkit.constants import MATERIALS
+    from fabkit.report.checks import run_checks
+    from fabkit.report.limits import resolve_printer
+    from fabkit.report.meshdata import PrintMesh
+
+    v, f = S.box((20.0, 20.0, 20.0))
+    run = run_checks(PrintMesh(np.asarray(v, float) - [0, 0, 10], f), resolve_printer(), {"name": "pla", **MATERIALS["pla"]})
+    fit = {c["name"]: c for c in run.checks}["fit"]
+    assert fit["status"] == "fail" and "lowest point at z -10.000 mm" in fit["message"]
