@@ -214,10 +214,10 @@ def check_file(
         Unknown profile, material or printer key.
     """
     from fabkit.report.checks import run_checks
-    from fabkit.report.limits import resolve_material, resolve_printer
+    from fabkit.report.limits import resolve_material
     from fabkit.report.meshdata import PrintMesh
 
-    limits = resolve_printer(profile, printer, source="--set")
+    limits = check_printer(profile, printer)
     mat = resolve_material(material, source="--material", profile=profile)
     from fabkit.meshops.manifold import NotASolid
 
@@ -250,6 +250,39 @@ def check_file(
 
         report["images"] = render_print_views(pm, run.marks, limits)
     return report
+
+
+def check_printer(profile: str = "fdm", overrides: dict | None = None, source: str = "--set") -> dict[str, Any]:
+    """The printer limits of ``profile`` with ``overrides``, refused as a recipe's ``validate.printer`` would refuse them.
+
+    :func:`fabkit.report.limits.resolve_printer` applies them (unknown keys,
+    values that are not finite positive numbers, an FDM layer too thick for
+    its nozzle), then the recipe's schema, :class:`fabkit.stages.validate.Printer`,
+    holds every value to the same bounds as in a recipe (a layer of at least
+    0.01 mm, walls up to 50 mm, ...). ``profile`` is chosen with ``--printer``,
+    not as an override.
+
+    Raises
+    ------
+    RecipeError
+        One line: ``source``, the key, the value and what was expected.
+    """
+    from pydantic import ValidationError
+
+    from fabkit.errors import RecipeError
+    from fabkit.recipe import validation_error
+    from fabkit.report.limits import PRINTER_KEYS, resolve_printer
+    from fabkit.stages.validate import Printer
+
+    if overrides and "profile" in overrides:
+        raise RecipeError(source, "profile", f"chosen with --printer (fdm or resin), not --set; expected one of {list(PRINTER_KEYS)}")
+    limits = resolve_printer(profile, overrides, source=source)
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    try:
+        Printer.model_validate({"profile": profile, **{k: limits[k] for k in given}})
+    except ValidationError as exc:
+        raise validation_error(source, exc, given, Printer) from None
+    return limits
 
 
 def bed_placement(vertices: np.ndarray, bed_mm) -> np.ndarray:

@@ -188,6 +188,11 @@ def _loc_to_key(loc: tuple, data: dict) -> str:
     return ".".join(parts)
 
 
+def validation_error(source: str, exc: ValidationError, data: dict, model: type[BaseModel]) -> RecipeError:
+    """The one-line RecipeError for pydantic's refusal of ``data`` as ``model``: the most telling error, its key path, value and expectation."""
+    return _error_line(source, _most_telling(exc.errors()), data, model)
+
+
 def _most_telling(errors: Sequence[Mapping[str, Any]]) -> Mapping[str, Any]:
     """The error to show: for a value a union refused, the member the value's type was meant for.
 
@@ -341,7 +346,7 @@ def load_recipe(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
     try:
         validated = model.model_validate(data)
     except ValidationError as exc:
-        raise _error_line(source, _most_telling(exc.errors()), data, model) from None
+        raise validation_error(source, exc, data, model) from None
     recipe = Recipe(validated, Path(path) if path is not None else None)
     _check_across_sections(recipe, source)
     from fabkit.stages import stages_for

@@ -433,3 +433,55 @@ def test_the_validate_stage_does_not_place_its_print(tmp_path):
     run = run_checks(PrintMesh(np.asarray(v, float) - [0, 0, 10], f), resolve_printer(), {"name": "pla", **MATERIALS["pla"]})
     fit = {c["name"]: c for c in run.checks}["fit"]
     assert fit["status"] == "fail" and "lowest point at z -10.000 mm" in fit["message"]
+
+
+@pytest.mark.parametrize(
+    "profile, setting, value",
+    [
+        ("fdm", "layer_mm", "1e-9"),
+        ("resin", "layer_mm", "0.001"),
+        ("resin", "layer_mm", "50"),
+        ("fdm", "min_wall_mm", "1e308"),
+        ("fdm", "nozzle_mm", "6"),
+        ("fdm", "bed_mm", "[20000, 200, 200]"),
+    ],
+)
+def test_check_settings_are_held_to_the_recipes_bounds(tmp_path, profile, setting, value):
+    """check --set layer_mm=1e-9 died with MemoryError (596 GiB), and took layer_mm=50 on resin, min_wall_mm=1e308, ...
+    that a recipe's validate.printer refuses (or, for the thinnest layers, accepted too)."""
+    from click.testing import CliRunner
+
+    from fabkit.cli import cli
+    from fabkit.recipe import load_recipe
+
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(f"surface: {{kind: disk, radius: 1.0}}\nvalidate: {{printer: {{profile: {profile}}}}}\n")
+    with pytest.raises(RecipeError) as info:
+        load_recipe(recipe, [f"validate.printer.{setting}={value}"])
+    expected = str(info.value).split(": expected ", 1)[1]
+    path = write(tmp_path, "box.stl", S.box())
+    res = CliRunner().invoke(cli, ["check", str(path), "--printer", profile, "--set", f"{setting}={value}"])
+    assert res.exit_code == 2, (res.output, res.exception)
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"fabkit: --set: {setting}") and lines[0].endswith(f": expected {expected}"), (lines, expected)
+
+
+@pytest.mark.parametrize("profile, layer", [("resin", 0.01), ("resin", 0.025), ("fdm", 0.05)])
+def test_the_thinnest_layers_printers_use_are_accepted(tmp_path, profile, layer):
+    from fabkit.recipe import load_recipe
+
+    recipe = tmp_path / "r.yaml"
+    recipe.write_text(f"surface: {{kind: disk, radius: 1.0}}\nvalidate: {{printer: {{profile: {profile}, layer_mm: {layer}}}}}\n")
+    assert load_recipe(recipe).validate.printer.layer_mm == layer
+    report = check_file(write(tmp_path, "box.stl", S.box((10.0, 10.0, 10.0))), profile=profile, printer={"layer_mm": layer})
+    assert {c["name"]: c for c in report["checks"]}["material"]["estimate"]["layers"] == round(10.0 / layer)
+
+
+def test_a_printer_profile_in_set_is_refused_naming_the_settings(tmp_path):
+    """check --set profile=banana was ignored, exit 0."""
+    from fabkit.report.limits import PRINTER_KEYS
+
+    proc = _cli("check", str(write(tmp_path, "box.stl", S.box())), "--set", "profile=banana")
+    assert proc.returncode == 2
+    line = _one_line(proc)
+    assert "--set: profile: chosen with --printer (fdm or resin), not --set" in line and str(list(PRINTER_KEYS)) in line, line

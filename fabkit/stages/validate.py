@@ -21,6 +21,10 @@ VERSION = 8
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 
+#: The thinnest layer accepted, mm: no FDM or resin printer goes below (PrusaSlicer's SL1 profiles stop at 0.025 mm,
+#: the finest resin printers at 0.01); a thinner one only makes the island check slice without end (1e-9 mm asked 596 GiB).
+LAYER_MIN_MM = 0.01
+
 
 class Printer(SectionModel):
     """The printer the print is checked against: a profile, any value overridden."""
@@ -34,7 +38,12 @@ class Printer(SectionModel):
         None, description="build volume x, y, z, mm (default: the profile's)"
     )
     nozzle_mm: Optional[float] = Field(None, gt=0, le=5, description="nozzle diameter, mm; walls under two widths warn")
-    layer_mm: Optional[float] = Field(None, gt=0, le=2, description="layer height, mm; islands are found per layer")
+    layer_mm: Optional[float] = Field(
+        None,
+        ge=LAYER_MIN_MM,
+        le=2,
+        description=f"layer height, mm, {LAYER_MIN_MM:g} to 2 (resin printers go down to 0.01-0.025, FDM to about 0.05); islands are found per layer",
+    )
     min_wall_mm: Optional[float] = Field(None, gt=0, le=50, description="thinnest wall that prints, mm")
     overhang_deg: Optional[float] = Field(
         None, gt=0, lt=90, description="steepest overhang that prints without support, degrees from vertical"
