@@ -131,6 +131,8 @@ CASES = [
     Case("·", "check --printer resin --set layer_mm=50", "fabkit check box.stl --printer resin --set layer_mm=50", "accepted (a recipe caps it at 2)", 2, "test_checkfile.py"),
     Case("·", "check --set min_wall_mm=1e308", "fabkit check box.stl --set min_wall_mm=1e308", "accepted (a recipe caps it at 50)", 2, "test_checkfile.py"),
     Case("·", "check --set profile=banana", "fabkit check box.stl --set profile=banana", "ignored, exit 0", 2, "test_checkfile.py"),
+    Case("·", "check a folder", "mkdir -p models && fabkit check models", "click's usage block", 2, "test_checkfile.py"),
+    Case("·", "check --json of a file that is not a mesh", "fabkit check words.stl --json", "nothing on stdout", 2, "test_checkfile.py", show='"error"'),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),

@@ -7,6 +7,7 @@ import sys
 import traceback
 from enum import IntEnum
 from pathlib import Path
+from typing import Callable, NoReturn
 
 import click
 
@@ -173,46 +174,26 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
 
 
 @cli.command()
-@click.argument("mesh", type=click.Path(dir_okay=False, path_type=str))
+@click.argument("mesh", type=click.Path(path_type=str))
 @click.option("--printer", "profile", default="fdm", show_default=True, type=click.Choice(["fdm", "resin"]), help="Printer profile whose limits apply.")
-@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a printer limit, e.g. --set min_wall_mm=1.0 or --set bed_mm=[200,200,200].")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a printer limit: bed_mm, nozzle_mm, layer_mm, min_wall_mm or overhang_deg, e.g. --set min_wall_mm=1.0 or --set bed_mm=[200,200,200] (same bounds as a recipe's validate.printer).")
 @click.option("--material", default=None, help="Material for mass and filament figures (pla, petg, abs, resin) [default: pla for fdm, resin for resin].")
 @click.option("--slicer", default="none", type=click.Choice(["none", "prusaslicer"]), show_default=True, help="Also slice with this slicer and report its figures.")
-@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+@click.option("--json", "as_json", is_flag=True, help='Print the report as JSON; an unusable input prints {"file", "error", "exit_code"} instead.')
 def check(mesh, profile, overrides, material, slicer, as_json) -> None:
-    """Printability report for any MESH file (STL, 3MF, OBJ, PLY): exit 0 pass, 1 a check fails, 2 unusable input."""
+    """Printability report for any MESH file (STL, 3MF, OBJ, PLY), placed on the bed as a slicer places it:
+    exit 0 pass, 1 a check fails, 2 unusable input."""
     import json
 
-    import yaml
+    def refuse(message: str, code: int, shown: bool = True) -> NoReturn:
+        """One line on stderr (unless ``shown`` is False: already said) and, with --json, the error as JSON on stdout; then exit."""
+        if shown:
+            _err(f"fabkit: {message}")
+        if as_json:
+            click.echo(json.dumps({"file": mesh, "error": message, "exit_code": int(code)}, indent=2))
+        sys.exit(code)
 
-    from fabkit.errors import FabkitError
-    from fabkit.io.yamlload import load_yaml
-
-    printer = {}
-    for item in overrides:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            _err(f"fabkit: --set {item}: expected KEY=VALUE, e.g. min_wall_mm=1.0")
-            sys.exit(ExitCode.USAGE)
-        try:
-            printer[key.strip()] = load_yaml(value, f"--set {item}")
-        except yaml.YAMLError as exc:
-            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-            _err(f"fabkit: --set {item}: not a valid value ({problem}); e.g. bed_mm=[200,200,200]")
-            sys.exit(ExitCode.USAGE)
-        except FabkitError as exc:
-            _err(f"fabkit: {exc}")
-            sys.exit(exc.exit_code)
-    try:
-        from fabkit.checkfile import check_file
-
-        report = check_file(mesh, printer=printer or None, profile=profile, material=material, slicer=slicer)
-    except FabkitError as exc:
-        _err(f"fabkit: {exc}")
-        sys.exit(exc.exit_code)
-    except Exception as exc:
-        _internal("fabkit check", exc)
-        sys.exit(ExitCode.INTERNAL)
+    report = _check(mesh, profile, overrides, material, slicer, refuse)
     console = _console()
     if as_json:
         click.echo(json.dumps(report, indent=2, default=str))
@@ -223,6 +204,36 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
             console.print(f"  [yellow]note[/]: {note}")
         print_summary(console, report)
     sys.exit(ExitCode.OK if report.get("ok") else ExitCode.FAILED)
+
+
+def _check(mesh, profile, overrides, material, slicer, refuse: Callable[..., NoReturn]) -> dict:
+    """Parse ``--set`` and run :func:`fabkit.checkfile.check_file`; ``refuse(message, code)`` exits on anything unusable."""
+    import yaml
+
+    from fabkit.errors import FabkitError
+    from fabkit.io.yamlload import load_yaml
+
+    printer = {}
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            refuse(f"--set {item}: expected KEY=VALUE, e.g. min_wall_mm=1.0", ExitCode.USAGE)
+        try:
+            printer[key.strip()] = load_yaml(value, f"--set {item}")
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            refuse(f"--set {item}: not a valid value ({problem}); e.g. bed_mm=[200,200,200]", ExitCode.USAGE)
+        except FabkitError as exc:
+            refuse(str(exc), exc.exit_code)
+    try:
+        from fabkit.checkfile import check_file
+
+        return check_file(mesh, printer=printer or None, profile=profile, material=material, slicer=slicer)
+    except FabkitError as exc:
+        refuse(str(exc), exc.exit_code)
+    except Exception as exc:
+        _internal("fabkit check", exc)
+        refuse(f"internal error in fabkit check: {type(exc).__name__}: {exc}", ExitCode.INTERNAL, shown=False)
 
 
 @cli.command("recipes")

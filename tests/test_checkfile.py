@@ -485,3 +485,23 @@ def test_a_printer_profile_in_set_is_refused_naming_the_settings(tmp_path):
     assert proc.returncode == 2
     line = _one_line(proc)
     assert "--set: profile: chosen with --printer (fdm or resin), not --set" in line and str(list(PRINTER_KEYS)) in line, line
+
+
+def test_a_folder_gets_one_line_not_the_usage_block(tmp_path):
+    """click printed its usage block ('Invalid value for 'MESH': File ... is a directory.')."""
+    proc = _cli("check", str(tmp_path))
+    assert proc.returncode == 2
+    assert _one_line(proc) == f"fabkit: {tmp_path}: is a folder, not a mesh file"
+
+
+@pytest.mark.parametrize("args", [["notes.stl"], ["box.stl", "--set", "profile=banana"], ["box.stl", "--set", "layer_mm=1e-9"]])
+def test_json_of_unusable_input_is_an_error_object(tmp_path, args):
+    """With --json an unusable input printed nothing on stdout: a script reading it got no JSON at all."""
+    (tmp_path / "notes.stl").write_text("Some notes about the print, long enough to pass for an 84-byte STL header, or not.\n")
+    write(tmp_path, "box.stl", S.box())
+    proc = _cli("check", str(tmp_path / args[0]), *args[1:], "--json")
+    assert proc.returncode == 2
+    line = _one_line(proc)
+    out = json.loads(proc.stdout)
+    assert out == {"file": str(tmp_path / args[0]), "error": line.removeprefix("fabkit: "), "exit_code": 2}
+
