@@ -133,6 +133,7 @@ CASES = [
     Case("·", "check --set profile=banana", "fabkit check box.stl --set profile=banana", "ignored, exit 0", 2, "test_checkfile.py"),
     Case("·", "check a folder", "mkdir -p models && fabkit check models", "click's usage block", 2, "test_checkfile.py"),
     Case("·", "check --json of a file that is not a mesh", "fabkit check words.stl --json", "nothing on stdout", 2, "test_checkfile.py", show='"error"'),
+    Case("·", "Ctrl-C during check", "pytest tests/test_checkfile.py -k ctrl_c", "click's 'Aborted!', exit 1 ('a check fails')", 0, "test_checkfile.py"),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),

@@ -19,6 +19,7 @@ class ExitCode(IntEnum):
     FAILED = 1  # a stage or a printability check failed
     USAGE = 2  # the recipe, an option or an input file is unusable
     INTERNAL = 3  # a bug in fabkit
+    INTERRUPTED = 130  # Ctrl-C (128 + SIGINT), as a shell reports it
 
 
 def _console(quiet: bool = False, stderr: bool = False):
@@ -182,7 +183,7 @@ def _report_result(console, res, explain: bool, quiet: bool, show_stages: bool) 
 @click.option("--json", "as_json", is_flag=True, help='Print the report as JSON; an unusable input prints {"file", "error", "exit_code"} instead.')
 def check(mesh, profile, overrides, material, slicer, as_json) -> None:
     """Printability report for any MESH file (STL, 3MF, OBJ, PLY), placed on the bed as a slicer places it:
-    exit 0 pass, 1 a check fails, 2 unusable input."""
+    exit 0 pass, 1 a check fails, 2 unusable input, 130 interrupted."""
     import json
 
     def refuse(message: str, code: int, shown: bool = True) -> NoReturn:
@@ -193,7 +194,10 @@ def check(mesh, profile, overrides, material, slicer, as_json) -> None:
             click.echo(json.dumps({"file": mesh, "error": message, "exit_code": int(code)}, indent=2))
         sys.exit(code)
 
-    report = _check(mesh, profile, overrides, material, slicer, refuse)
+    try:
+        report = _check(mesh, profile, overrides, material, slicer, refuse)
+    except KeyboardInterrupt:
+        refuse("interrupted", ExitCode.INTERRUPTED)
     console = _console()
     if as_json:
         click.echo(json.dumps(report, indent=2, default=str))

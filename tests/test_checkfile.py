@@ -505,3 +505,18 @@ def test_json_of_unusable_input_is_an_error_object(tmp_path, args):
     out = json.loads(proc.stdout)
     assert out == {"file": str(tmp_path / args[0]), "error": line.removeprefix("fabkit: "), "exit_code": 2}
 
+
+def test_ctrl_c_during_check_says_interrupted_and_exits_130(tmp_path, monkeypatch):
+    """click printed 'Aborted!' and exited 1, which the command documents as 'a check fails'."""
+    from click.testing import CliRunner
+
+    import fabkit.checkfile
+    from fabkit.cli import cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(fabkit.checkfile, "check_file", interrupted)
+    res = CliRunner().invoke(cli, ["check", str(write(tmp_path, "box.stl", S.box()))])
+    assert res.exit_code == 130, (res.output, res.exception)
+    assert res.output.strip() == "fabkit: interrupted"
