@@ -134,6 +134,7 @@ CASES = [
     Case("·", "check a folder", "mkdir -p models && fabkit check models", "click's usage block", 2, "test_checkfile.py"),
     Case("·", "check --json of a file that is not a mesh", "fabkit check words.stl --json", "nothing on stdout", 2, "test_checkfile.py", show='"error"'),
     Case("·", "Ctrl-C during check", "pytest tests/test_checkfile.py -k ctrl_c", "click's 'Aborted!', exit 1 ('a check fails')", 0, "test_checkfile.py"),
+    Case("·", "check: one face with a repeated corner", "fabkit check dup.stl", "'2 crossing face pairs (3 faces)', '1 open edges', '1 zero-area faces'", 1, "test_checks.py", show="degenerate"),
     Case("·", "-j 2, an internal error in one recipe", "pytest tests/test_runner.py -k internal_error_in_one_recipe", "the other recipe's result lost", 0, "test_runner.py"),
     Case("·", "numpy warnings before an error", "fabkit build disk.yaml -n --set surface.radius=800", "two RuntimeWarning lines, then 'cannot convert float infinity to integer'", 2, "test_recipe.py"),
     Case("·", "a face count of 300 digits", "fabkit build disk.yaml -n --set surface.curvature=0 --set surface.edge_length=1.0e-150", "the count in 301 digits", 2, "test_hyperbolic_curves.py"),
@@ -194,6 +195,7 @@ def scratch_project(root: Path) -> None:
             body = src.read(part)
             dst.writestr(part, body.replace(b'unit="millimeter"', b'unit="inch"') if part.endswith(".model") else body)
     (root / "centred.stl").write_bytes(stl_bytes(v - v.mean(axis=0), f))
+    (root / "dup.stl").write_bytes(stl_bytes(v, np.vstack([f, [f[0][0], f[0][0], f[0][1]]])))
     nan = bytearray(box)
     nan[84 + 50 * 3 + 12 : 84 + 50 * 3 + 16] = np.float32(np.nan).tobytes()
     (root / "nan.stl").write_bytes(bytes(nan))

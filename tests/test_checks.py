@@ -477,3 +477,45 @@ def test_a_support_holds_its_reach_above_it_and_the_skin_around_its_contact():
         ]
     )
     np.testing.assert_array_equal(near_anchor(pm, points, 0.2), [True, True, False, True, False, False])
+
+
+def _box_with_a_repeated_corner():
+    """The 20 mm box and one more face whose first two corners are the same vertex: zero area, on a box edge."""
+    v, f = S.box()
+    f = np.asarray(f)
+    a, b = int(f[0][0]), int(f[0][1])
+    return np.asarray(v, float), np.vstack([f, [a, a, b]])
+
+
+def test_a_zero_area_face_does_not_cross_its_neighbours():
+    """A face with a repeated corner 'shared' three corners with each face on its edge: '2 crossing face pairs'."""
+    v, f = _box_with_a_repeated_corner()
+    checks, _ = statuses(v, f)
+    assert checks["intersections"]["status"] == "pass" and checks["intersections"]["pairs"] == 0, checks["intersections"]["message"]
+    assert checks["degenerate"]["status"] == "fail" and checks["degenerate"]["zero_area_faces"] == 1
+
+
+def test_a_real_crossing_beside_a_zero_area_face_is_still_found():
+    v, f = _box_with_a_repeated_corner()
+    w, g = S.box()
+    w = np.asarray(w, float) + [10.0, 10.0, 10.0]  # a second box through the first
+    checks, _ = statuses(np.vstack([v, w]), np.vstack([f, np.asarray(g) + len(v)]))
+    assert checks["intersections"]["status"] == "fail" and checks["intersections"]["pairs"] > 0
+
+
+def test_counts_of_one_are_singular():
+    """'1 open edges', '1 zero-area faces and 1 zero-length edges'."""
+    v, f = _box_with_a_repeated_corner()
+    checks, _ = statuses(v, f)
+    solid, degenerate = checks["solid"]["message"], checks["degenerate"]["message"]
+    assert checks["solid"]["open_edges"] == 1 and "1 open edge at" in solid, solid
+    assert checks["solid"]["nonmanifold_edges"] == 1 and "1 non-manifold edge at" in solid, solid
+    assert degenerate.startswith("1 zero-area face and 1 zero-length edge (under"), degenerate
+    checks, _ = statuses(*S.open_box())
+    assert f"{checks['solid']['open_edges']} open edges at" in checks["solid"]["message"]
+
+
+def test_one_island_starts_in_mid_air():
+    checks, _ = statuses(*S.floating_part())
+    islands = checks["islands"]
+    assert islands["value"] == 1 and islands["message"].startswith("1 island starts in mid-air: "), islands["message"]

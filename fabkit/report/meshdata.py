@@ -181,6 +181,11 @@ class PrintMesh:
         return cls(vertices=vertices, faces=faces, name=name)
 
 
+def fmt_count(n: int, noun: str, plural: str | None = None) -> str:
+    """``1 open edge``, ``2 open edges``: a count and its noun, singular for one (``plural`` default: noun + s)."""
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
 def fmt_point(p) -> str:
     """``(x, y, z)`` in mm with one decimal."""
     return "(" + ", ".join(f"{float(c) + 0.0:.1f}".replace("-0.0", "0.0") for c in p) + ")"

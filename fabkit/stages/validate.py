@@ -17,7 +17,7 @@ from fabkit.constants import MATERIALS
 from fabkit.schema import SectionModel
 from fabkit.stages.support import overhang_limit
 
-VERSION = 8
+VERSION = 9
 
 MaterialName = Literal.__getitem__(tuple(MATERIALS))
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from fabkit.report import limits as L
-from fabkit.report.meshdata import PrintMesh
+from fabkit.report.meshdata import PrintMesh, fmt_count
 from fabkit.report.result import Finding, make_entry, not_checked
 
 
@@ -200,5 +200,5 @@ def check_islands(pm: PrintMesh, printer: dict) -> Finding:
         for i in islands[:4]
     ]
     more = f", and {len(islands) - 4} more" if len(islands) > 4 else ""
-    msg = f"{len(islands)} islands start in mid-air: " + "; ".join(parts) + more + coarse
+    msg = f"{fmt_count(len(islands), 'island')} {'starts' if len(islands) == 1 else 'start'} in mid-air: " + "; ".join(parts) + more + coarse
     return Finding(make_entry("islands", "fail", len(islands), 0, "count", msg, **extra), marks)

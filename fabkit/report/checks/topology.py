@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from fabkit.constants import TOL
-from fabkit.report.meshdata import PrintMesh, fmt_point
+from fabkit.report.meshdata import PrintMesh, fmt_count, fmt_point
 from fabkit.report.result import Finding, make_entry
 
 
@@ -40,11 +40,11 @@ def check_solid(pm: PrintMesh, printer: dict) -> Finding:
     bodies = pm.n_bodies
     problems = []
     if open_.any():
-        problems.append(f"{int(open_.sum())} open edges at {_where_edges(pm, open_)}")
+        problems.append(f"{fmt_count(int(open_.sum()), 'open edge')} at {_where_edges(pm, open_)}")
     if nonman.any():
-        problems.append(f"{int(nonman.sum())} non-manifold edges at {_where_edges(pm, nonman)}")
+        problems.append(f"{fmt_count(int(nonman.sum()), 'non-manifold edge')} at {_where_edges(pm, nonman)}")
     if wrong.any():
-        problems.append(f"{int(wrong.sum())} edges with inconsistent winding at {_where_edges(pm, wrong)}")
+        problems.append(f"{fmt_count(int(wrong.sum()), 'edge')} with inconsistent winding at {_where_edges(pm, wrong)}")
     if volume <= 0:
         problems.append(f"volume {volume:.1f} mm^3 is not positive (faces point inward)")
     figures = dict(
@@ -95,7 +95,8 @@ def check_intersections(pm: PrintMesh, printer: dict) -> Finding:
 
     Uses :func:`fabkit.meshops.intersect.intersecting_pairs` (exact tests over all
     candidate pairs); overlapping separate bodies are also measured by the
-    volume they share. Fails on any crossing.
+    volume they share. Fails on any crossing. Pairs with a zero-area face
+    (:func:`zero_area_faces`) are left to the degenerate check.
     """
     try:
         from fabkit.meshops.intersect import intersecting_pairs
@@ -105,13 +106,17 @@ def check_intersections(pm: PrintMesh, printer: dict) -> Finding:
     pairs = np.zeros((0, 2), dtype=np.int64)
     if intersecting_pairs is not None:
         pairs, points = intersecting_pairs(pm.vertices, pm.faces, return_points=True)
+        # a zero-area face (the degenerate check's) has no plane: one with a repeated corner "shares" all three with
+        # each neighbour, as if duplicated, and a sliver's noisy plane cuts them
+        proper = ~zero_area_faces(pm)[pairs].any(axis=1)
+        pairs, points = pairs[proper], points[proper]
     faces_hit = np.unique(pairs.ravel())
     overlaps = _body_overlaps(pm)
     parts = []
     if len(pairs):
         lo, hi = points.min(axis=0), points.max(axis=0)
         parts.append(
-            f"{len(pairs)} crossing face pairs ({len(faces_hit)} faces) near {fmt_point(points[0])}, "
+            f"{fmt_count(len(pairs), 'crossing face pair')} ({fmt_count(len(faces_hit), 'face')}) near {fmt_point(points[0])}, "
             f"within x {lo[0]:.1f}..{hi[0]:.1f}, y {lo[1]:.1f}..{hi[1]:.1f}, z {lo[2]:.1f}..{hi[2]:.1f} mm"
         )
     for a, b, vol, centre in overlaps[:3]:
@@ -125,6 +130,17 @@ def check_intersections(pm: PrintMesh, printer: dict) -> Finding:
     return Finding(make_entry("intersections", "pass", 0, 0, "face pairs", "no faces cross each other", **extra), marks)
 
 
+def zero_area_faces(pm: PrintMesh) -> np.ndarray:
+    """(m,) bool: faces whose height over their longest edge is below ``TOL.weld_mm`` (needles and caps alike).
+
+    Such a face has no plane to speak of: the degenerate check reports it, the intersection check leaves it out.
+    """
+    tri = pm.triangles
+    lengths = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2)  # (m, 3)
+    longest = lengths.max(axis=1)
+    return (pm.face_areas <= 0.5 * TOL.weld_mm * longest) | (longest <= TOL.weld_mm)
+
+
 def check_degenerate(pm: PrintMesh, printer: dict) -> Finding:
     """Zero-area faces and zero-length edges.
 
@@ -132,11 +148,7 @@ def check_degenerate(pm: PrintMesh, printer: dict) -> Finding:
     its height over its longest edge is below ``TOL.weld_mm`` (needles and
     caps alike). Fails on any.
     """
-    tri = pm.triangles
-    lengths = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2)  # (m, 3)
-    longest = lengths.max(axis=1)
-    area = pm.face_areas
-    zero_face = (area <= 0.5 * TOL.weld_mm * longest) | (longest <= TOL.weld_mm)
+    zero_face = zero_area_faces(pm)
     edges = pm.incidence.edges
     edge_len = np.linalg.norm(pm.vertices[edges[:, 0]] - pm.vertices[edges[:, 1]], axis=1)
     zero_edge = edge_len <= TOL.weld_mm
@@ -146,7 +158,7 @@ def check_degenerate(pm: PrintMesh, printer: dict) -> Finding:
     if n_f or n_e:
         where = pm.centroids[zero_face][:3]
         msg = (
-            f"{n_f} zero-area faces and {n_e} zero-length edges (under {TOL.weld_mm:g} mm)"
+            f"{fmt_count(n_f, 'zero-area face')} and {fmt_count(n_e, 'zero-length edge')} (under {TOL.weld_mm:g} mm)"
             + (f" at {', '.join(fmt_point(p) for p in where)}{', ...' if n_f > 3 else ''}" if n_f else "")
         )
         return Finding(make_entry("degenerate", "fail", n_f + n_e, 0, "count", msg, **extra), marks)
