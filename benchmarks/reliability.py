@@ -124,7 +124,7 @@ CASES = [
     Case("·", "check: binary STL with 3 bytes appended", "fabkit check trail.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
     Case("·", "check: binary STL whose header count is 0", "fabkit check zero.stl", "'not a mesh (no triangles in the file)'", 0, "test_checkfile.py", show="note"),
     Case("·", "check: ASCII STL cut in half", "fabkit check half.stl", "'not a mesh (no triangles in the file)'", 2, "test_checkfile.py"),
-    Case("·", "check: a 3MF with <model unit=\"inch\">", "fabkit check inch.3mf", "the inch figures reported as mm (a 20 inch box as 20 mm)", 0, "test_checkfile.py", show="note"),
+    Case("·", "check: a 3MF with <model unit=\"inch\">", "fabkit check inch.3mf", "a 20 inch box checked as 20 mm: fits the bed", 1, "test_checkfile.py", show="exceeds"),
     Case("·", "check: a cube centred on the origin (OpenSCAD center=true)", "fabkit check centred.stl", "'fails fit: lowest point at z -10.000 mm: the bed cuts the part', exit 1", 0, "test_checkfile.py", show="printable"),
     Case("·", "check --set layer_mm=1e-9", "fabkit check box.stl --set layer_mm=1e-9", "MemoryError (596 GiB)", 2, "test_checkfile.py"),
     Case("·", "validate.printer.layer_mm: 1e-9", "fabkit build disk.yaml -n --set validate.printer.layer_mm=1e-9", "MemoryError in validate, after every other stage", 2, "test_checkfile.py"),
