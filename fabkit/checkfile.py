@@ -243,13 +243,46 @@ def check_file(
         "ok": run.ok,
         "printer": limits,
         "material": mat,
-        "notes": loaded.notes,
+        "notes": [*_published_note(Path(path)), *loaded.notes],
     }
     if renders:
         from fabkit.report.render import render_print_views
 
         report["images"] = render_print_views(pm, run.marks, limits)
     return report
+
+
+def _published_note(path: Path) -> list[str]:
+    """A sentence when ``path`` is a print fabkit published with its supports built in, unchanged since.
+
+    Such a print's build checked the model apart from its supports. Checked
+    here as one solid, like any STL, the supports' tips count as thin walls
+    and the overhangs they hold as unheld, so the verdicts can differ: the
+    sentence says where the build's own report is.
+    """
+    import hashlib
+    import json
+
+    from fabkit.pipeline.printfolder import read_record
+
+    folder = path.resolve().parent
+    record = read_record(folder)
+    entry = (record or {}).get("files", {}).get(path.name)
+    try:
+        if entry is None or hashlib.sha256(path.read_bytes()).hexdigest() != entry["sha256"]:
+            return []
+        report = json.loads((folder / "report.json").read_bytes())
+    except (OSError, ValueError):
+        return []
+    supports = (report.get("support") or {}).get("supports") if isinstance(report, dict) else None
+    if not isinstance(supports, int) or supports <= 0:
+        return []
+    verdict = "printable" if report.get("ok") else "not printable"
+    return [
+        f"{path.name} is the print fabkit published in {folder.name}/, with its {supports} supports built in. "
+        f"Its build checked the model apart from them and found it {verdict} (report.html there). "
+        "Checked here as one solid, the supports' thin tips count as walls and the overhangs they hold as unheld."
+    ]
 
 
 def check_printer(profile: str = "fdm", overrides: dict | None = None, source: str = "--set") -> dict[str, Any]:

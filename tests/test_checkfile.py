@@ -520,3 +520,32 @@ def test_ctrl_c_during_check_says_interrupted_and_exits_130(tmp_path, monkeypatc
     res = CliRunner().invoke(cli, ["check", str(write(tmp_path, "box.stl", S.box()))])
     assert res.exit_code == 130, (res.output, res.exception)
     assert res.output.strip() == "fabkit: interrupted"
+
+
+def test_a_print_fabkit_published_with_supports_says_where_its_own_report_is(tmp_path):
+    """Checked as one solid, a print's built-in supports read as thin walls and its held overhangs as unheld:
+    the report says so, and names the build's own, only for the file as fabkit published it."""
+    import hashlib
+    import json
+
+    import trimesh
+
+    from fabkit.checkfile import check_file
+
+    folder = tmp_path / "prints" / "box"
+    folder.mkdir(parents=True)
+    stl = folder / "box.stl"
+    trimesh.creation.box(extents=(20, 20, 10)).export(stl)
+    data = stl.read_bytes()
+    record = {"keys": {"surface": "k"}, "files": {"box.stl": {"size": len(data), "sha256": hashlib.sha256(data).hexdigest()}}}
+    (folder / ".fabkit-build.json").write_text(json.dumps(record))
+
+    def notes(supports: int) -> list[str]:
+        (folder / "report.json").write_text(json.dumps({"ok": True, "support": {"supports": supports}}))
+        return check_file(stl)["notes"]
+
+    said = notes(12)
+    assert len(said) == 1 and "with its 12 supports built in" in said[0] and "found it printable" in said[0]
+    assert notes(0) == []  # no supports of fabkit's in it: the file is the whole print
+    trimesh.creation.box(extents=(20, 20, 11)).export(stl)  # edited since: the user's now
+    assert notes(3) == []
