@@ -103,3 +103,11 @@ def test_clean_without_name_refuses_a_folder_that_is_not_a_cache(project):
     assert proc.returncode == 0, proc.stderr
     assert not (project / ".fabkit-cache").exists()
     assert (project / "prints" / "README.md").exists()
+
+
+def test_clean_of_a_print_folder_that_holds_no_print_keeps_the_recipes_build_record(project):
+    """The build record is the recipe's: `clean --prints elsewhere NAME` finds no print there and leaves it."""
+    proc = clean(project, "--prints", str(project / "elsewhere"), "tiny")
+    assert proc.returncode == 0 and "nothing to remove" in proc.stdout, proc.stderr
+    assert (project / ".fabkit-cache" / "recipes" / "tiny.json").exists()
+    assert (project / "prints" / "tiny" / "tiny.stl").exists()

@@ -266,7 +266,8 @@ def clean(name: str | None = None, *, cache_dir: str | Path | None = None, print
         raise RecipeError("fabkit clean", "NAME", f"{name!r}: expected the name of a print in {prints}/ (letters, digits, '.', '_', '-'), not a path")
     removed = printfolder.remove(prints, name)
     record = cache.record_path(name)
-    if record.is_file() and not record.is_symlink():
+    # the record is the recipe's, whichever prints folder it was published in: kept when this one held no print
+    if removed and record.is_file() and not record.is_symlink():
         try:
             record.unlink()
         except OSError as exc:
