@@ -247,6 +247,7 @@ def list_recipes() -> None:
 
     from fabkit.errors import FabkitError
     from fabkit.io.yamlload import load_yaml
+    from fabkit.recipe import load_recipe
 
     paths = recipe_paths()
     if not paths:
@@ -268,6 +269,10 @@ def list_recipes() -> None:
                 kind = f"{kind} ({', '.join(map(str, make))})"
         except (yaml.YAMLError, FabkitError, AttributeError, TypeError):
             kind = "?"
+        try:
+            load_recipe(p)
+        except FabkitError as exc:  # listed, with why it does not build (the path is the line's first column)
+            first = f"not a valid recipe: {str(exc).removeprefix(f'{p}: ')}"
         click.echo(f"{str(p):34s} {kind:22s} {first}")
 
 

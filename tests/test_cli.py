@@ -1,5 +1,6 @@
 """The command line: help for every command, version, recipes, clean."""
 
+import shutil
 import subprocess
 import sys
 
@@ -32,6 +33,19 @@ def test_recipes_lists_every_ready_recipe(repo_root):
     lines = proc.stdout.strip().splitlines()
     assert len(lines) == len(list((repo_root / "recipes").glob("*.yaml")))
     assert any(line.startswith("recipes/pseudosphere.yaml") and "pseudosphere" in line for line in lines)
+
+
+def test_recipes_says_which_do_not_build_and_why(tmp_path, repo_root):
+    (tmp_path / "recipes").mkdir()
+    shutil.copy(repo_root / "recipes" / "disk-r1.yaml", tmp_path / "recipes")
+    (tmp_path / "recipes" / "broken.yaml").write_text("name: [\n")
+    (tmp_path / "recipes" / "nokind.yaml").write_text("name: x\nsurface: {kind: nope}\n")
+    proc = subprocess.run([sys.executable, "-m", "fabkit", "recipes"], cwd=tmp_path, capture_output=True, encoding="utf-8", errors="replace")
+    assert proc.returncode == 0, proc.stderr
+    lines = {line.split()[0]: line for line in proc.stdout.strip().splitlines()}
+    assert "not a valid recipe" not in lines["recipes/disk-r1.yaml"] and "Hyperbolic disk of radius 1" in lines["recipes/disk-r1.yaml"]
+    assert "not a valid recipe: line 2, column 1: not valid YAML" in lines["recipes/broken.yaml"]
+    assert "not a valid recipe: surface.kind: 'nope': expected one of: disk" in lines["recipes/nokind.yaml"]
 
 
 def test_recipes_outside_the_project_says_so(tmp_path):
