@@ -86,9 +86,10 @@ def parse_stl(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     return unique.astype(np.float64), inverse.reshape(-1, 3).astype(np.int64)
 
 
-def parse_records(data: bytes) -> np.ndarray:
-    """The triangles of a binary STL whose size matches its header, as written: (m, 3, 3) float64, mm."""
-    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+def parse_records(data: bytes, count: int | None = None) -> np.ndarray:
+    """The first ``count`` triangles of a binary STL (default: as many as its header gives), as written: (m, 3, 3) float64, mm."""
+    if count is None:
+        count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
     rec = np.frombuffer(data, dtype=_RECORD, count=count, offset=84)
     return rec["vertices"].astype(np.float64)
 

@@ -20,11 +20,10 @@ import re
 
 import numpy as np
 
+from fabkit.io.stl import parse_records
+
 #: The UTF-8 byte-order mark some editors write before ``solid``.
 BOM = b"\xef\xbb\xbf"
-
-#: One binary record: normal, three vertices (float32, little-endian), a uint16 attribute.
-_RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
 
 _FLAGS = re.MULTILINE  # matched against the lowered file: keywords in any case
 _FACET = re.compile(rb"^[ \t]*facet\b", _FLAGS)
@@ -65,16 +64,17 @@ def read_stl_triangles(data: bytes) -> tuple[np.ndarray, list[str]]:
     count = int.from_bytes(data[80:84], "little") if n >= 84 else -1
     expected = 84 + 50 * count
     if n == expected:
-        return _records(data, count), []
-    if _ascii_signature(data):
-        return _read_ascii(data), []
+        return parse_records(data, count), []
+    lowered = data.lower()  # ASCII keywords in any case
+    if _ascii_signature(lowered):
+        return _read_ascii(lowered), []
     if count == 0 and n > 84 and (n - 84) % 50 == 0:
         whole = (n - 84) // 50
         note = f"the binary STL's header gives 0 triangles, its size {n:,} bytes holds {whole:,}: read those (as admesh does)"
-        return _records(data, whole), [note]
+        return parse_records(data, whole), [note]
     binary = _binary_reason(n, count)
     if _looks_like_text(data):
-        raise StlError(f"not a mesh: neither a binary STL ({binary}) nor an ASCII STL ({_ascii_reason(data)})")
+        raise StlError(f"not a mesh: neither a binary STL ({binary}) nor an ASCII STL ({_ascii_reason(lowered)})")
     if count < 0:
         raise StlError(f"not a mesh: {binary}")
     if n < expected:
@@ -89,11 +89,6 @@ def read_stl_triangles(data: bytes) -> tuple[np.ndarray, list[str]]:
     )
 
 
-def _records(data: bytes, count: int) -> np.ndarray:
-    rec = np.frombuffer(data, dtype=_RECORD, count=count, offset=84)
-    return rec["vertices"].astype(np.float64)
-
-
 def _binary_reason(n: int, count: int) -> str:
     if count < 0:
         return f"one needs at least 84 bytes, the file has {n:,}"
@@ -105,9 +100,9 @@ def _text_start(data: bytes) -> bytes:
     return (data[len(BOM) :] if data.startswith(BOM) else data).lstrip()
 
 
-def _ascii_signature(data: bytes) -> bool:
-    """Starts with ``solid`` and has a ``facet`` line: read as ASCII (truncated or not)."""
-    return _text_start(data)[:5].lower() == b"solid" and _FACET.search(data.lower()) is not None
+def _ascii_signature(lowered: bytes) -> bool:
+    """Starts with ``solid`` and has a ``facet`` line (``lowered``: the file in lower case): read as ASCII (truncated or not)."""
+    return _text_start(lowered)[:5] == b"solid" and _FACET.search(lowered) is not None
 
 
 def _looks_like_text(data: bytes) -> bool:
@@ -122,8 +117,8 @@ def _looks_like_text(data: bytes) -> bool:
     return all(c >= " " or c in "\t\n\r" for c in text)
 
 
-def _ascii_reason(data: bytes) -> str:
-    if _text_start(data)[:5].lower() != b"solid":
+def _ascii_reason(lowered: bytes) -> str:
+    if _text_start(lowered)[:5] != b"solid":
         return "it does not start with 'solid'"
     return "no 'facet' line"
 
@@ -133,10 +128,9 @@ def _line_of(data: bytes, offset: int) -> int:
 
 
 def _read_ascii(data: bytes) -> np.ndarray:
-    """The triangles of an ASCII STL; every facet must have three vertices and the file must end with ``endsolid``."""
-    data = data.lower()
+    """The triangles of an ASCII STL (``data`` in lower case); every facet must have three vertices and the file must end with ``endsolid``."""
     body = data.rstrip()
-    if not body.rsplit(b"\n", 1)[-1].strip().lower().startswith(b"endsolid"):
+    if not body.rsplit(b"\n", 1)[-1].strip().startswith(b"endsolid"):
         n_facets, n_ends = len(_FACET.findall(data)), len(_ENDFACET.findall(data))
         where = f"inside facet {n_facets:,}" if n_facets > n_ends else f"after facet {n_ends:,}"
         raise StlError(
