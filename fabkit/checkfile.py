@@ -102,8 +102,9 @@ def read_mesh_file(path: str | Path) -> MeshFile:
     else:
         vertices, faces, unit = _read_with_trimesh(p)
         if suffix == ".3mf" and unit is not None and unit not in ("millimeter", "millimeters", "mm"):
-            vertices = vertices * _mm_per_unit(p, unit)
-            notes.append(f"the 3MF's unit is {unit}: read as {_mm_per_unit(p, unit):g} mm per unit, as slicers do")
+            scale = _mm_per_unit(p, unit)
+            vertices = vertices * scale
+            notes.append(f"the 3MF's unit is {unit}: read as {scale:g} mm per unit, as slicers do")
     import trimesh
 
     if len(faces) == 0:

@@ -203,14 +203,9 @@ def is_picture(mesh: IntrinsicMesh) -> bool:
 
 
 def spring_length(mesh: IntrinsicMesh, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(k,) intrinsic lengths of the edges (a, b), k pairs of vertices joined by an EDGE spring."""
-    e = mesh.springs[mesh.spring_kind == EDGE]
-    n = mesh.n_vertices
-    key = np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
-    order = np.argsort(key)
-    want = np.minimum(a, b) * n + np.maximum(a, b)
-    pos = np.searchsorted(key[order], want)
-    return mesh.rest[mesh.spring_kind == EDGE][order[pos]]
+    """(k,) intrinsic lengths of the edges (a, b), k pairs of vertices joined by an EDGE spring (NaN for any other pair)."""
+    e = mesh.spring_kind == EDGE
+    return intrinsic.PairTable(mesh.n_vertices, mesh.springs[e, 0], mesh.springs[e, 1], mesh.rest[e])(a, b, missing=np.nan)
 
 
 def surface_distance(mesh: IntrinsicMesh, reach: float) -> intrinsic.SurfaceDistance:
@@ -231,7 +226,8 @@ def _polar(mesh: IntrinsicMesh, c: np.ndarray, source: np.ndarray) -> tuple[np.n
         return r, theta
     e = mesh.spring_kind == EDGE
     d = intrinsic.graph_distance(mesh.n_vertices, mesh.springs[e], mesh.rest[e], source)
-    ring = next((lp for lp in intrinsic.boundary_loops(mesh.faces) if len(source) > 1 and np.isin(lp, source).all()), None)
+    loops = intrinsic.boundary_loops(mesh.faces) if len(source) > 1 else []
+    ring = next((lp for lp in loops if np.isin(lp, source).all()), None)
     if ring is not None:
         radius = float(spring_length(mesh, ring, np.roll(ring, -1)).sum()) / (2 * np.pi)
         arc_k: dict[float, Callable[[float], float]] = {-1.0: np.arcsinh, 0.0: float, 1.0: lambda t: float(np.arcsin(min(t, 1.0)))}

@@ -226,6 +226,39 @@ def graph_distance(n: int, edges: np.ndarray, lengths: np.ndarray, sources: np.n
     return dijkstra(g, directed=False, indices=np.asarray(sources, dtype=np.int64), min_only=True)
 
 
+class PairTable:
+    """Values of unordered vertex pairs, looked up by the key ``min(a, b) * n + max(a, b)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of vertices.
+    a, b : (k,) int64
+    values : (k,) float64
+        Of the pairs (a, b); of a pair given twice, the first is kept.
+    """
+
+    def __init__(self, n: int, a: np.ndarray, b: np.ndarray, values: np.ndarray):
+        self.n = int(n)
+        key = self._key(np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64))
+        order = np.argsort(key, kind="stable")
+        key, values = key[order], np.asarray(values, dtype=np.float64)[order]
+        first = np.ones(len(key), dtype=bool)
+        first[1:] = key[1:] != key[:-1]
+        self.keys, self.values = key[first], values[first]
+
+    def _key(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.minimum(a, b) * self.n + np.maximum(a, b)
+
+    def __call__(self, a: np.ndarray, b: np.ndarray, missing: float = np.inf) -> np.ndarray:
+        """(k,) values of the pairs (a, b); ``missing`` where a pair is not in the table."""
+        key = self._key(np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64))
+        if not len(self.keys):
+            return np.full(len(key), missing)
+        pos = np.minimum(np.searchsorted(self.keys, key), len(self.keys) - 1)
+        return np.where(self.keys[pos] == key, self.values[pos], missing)
+
+
 class SurfaceDistance:
     """Distances measured on the mesh itself: shortest paths along its springs, for a ``uv`` that is only a picture.
 
@@ -272,29 +305,21 @@ class SurfaceDistance:
             return
         reach = max(float(reach), 1.5 * self.reach)
         n = self.n
-        a, b = np.minimum(self.springs[:, 0], self.springs[:, 1]), np.maximum(self.springs[:, 0], self.springs[:, 1])
-        keys, values = [a * n + b], [self.rest]
+        # a spring's own length first, then the path's: the table keeps the first of each pair
+        firsts, seconds, values = [self.springs[:, 0]], [self.springs[:, 1]], [self.rest]
         for first in range(0, n, self.CHUNK):
             rows = np.arange(first, min(n, first + self.CHUNK))
             d = dijkstra(self.graph, directed=False, indices=rows, limit=reach)
             r, c = np.nonzero(np.isfinite(d))
             keep = rows[r] < c
-            keys.append(rows[r[keep]] * n + c[keep])
+            firsts.append(rows[r[keep]])
+            seconds.append(c[keep])
             values.append(d[r[keep], c[keep]])
-        key, value = np.concatenate(keys), np.concatenate(values)
-        # a spring's own length first (stable sort), then the path's: the first of each key is kept
-        order = np.argsort(key, kind="stable")
-        key, value = key[order], value[order]
-        first_of = np.ones(len(key), dtype=bool)
-        first_of[1:] = key[1:] != key[:-1]
-        self.keys, self.values, self.reach = key[first_of], value[first_of], reach
+        self.table = PairTable(n, np.concatenate(firsts), np.concatenate(seconds), np.concatenate(values))
+        self.reach = reach
 
     def __call__(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(k,) distances of the pairs (a, b); ``inf`` beyond the reach, 0 for a vertex and itself."""
-        a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
-        key = np.minimum(a, b) * self.n + np.maximum(a, b)
-        pos = np.minimum(np.searchsorted(self.keys, key), max(len(self.keys) - 1, 0))
-        hit = self.keys[pos] == key if len(self.keys) else np.zeros(len(key), dtype=bool)
-        out = np.where(hit, self.values[pos] if len(self.keys) else 0.0, np.inf)
-        out[a == b] = 0.0
+        out = self.table(a, b)
+        out[np.asarray(a) == np.asarray(b)] = 0.0
         return out

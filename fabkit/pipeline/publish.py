@@ -83,9 +83,10 @@ def publish(
             why, report = printfolder.verify(folder, keys, read="report.json")
         if why is None:
             return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
+    writes = written_by(name)
     with printfolder.locked(prints, name):
         notes.extend(printfolder.recover(prints, name))
-        printfolder.require_publishable(prints, name, written_by(name))
+        printfolder.require_publishable(prints, name, writes)
         why, report = printfolder.verify(folder, keys, read="report.json")
         if why is None:  # another build published the same print while this one waited for the lock
             return _up_to_date(folder, report)  # type: ignore[arg-type]  # verify gives the report when why is None
@@ -98,7 +99,7 @@ def publish(
                 f"{folder}/ held a print that passed its checks, now replaced by this one, which does not; the cache keeps "
                 "the passing one: build the recipe as it was to publish it again in seconds"
             )
-        printfolder.replace(prints, name, files, keys, written_by(recipe.name))
+        printfolder.replace(prints, name, files, keys, writes)
     return [folder / f for f, _ in files], report, True
 
 
