@@ -9,6 +9,8 @@ times too small let far parts of the sheet cross.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -70,3 +72,16 @@ def test_any_picture_embeds_like_the_true_one(tmp_path, curvature, radius, draw)
     assert len(intersecting_faces(emb.positions, mesh.faces)) == 0
     # the clearance the embed reports is measured on the surface: far parts are at least the gap apart
     assert emb.info["min_clearance"] is None or emb.info["min_clearance"] >= 0.9 * emb.info["gap"]
+
+
+@pytest.mark.slow
+def test_a_picture_hung_under_gravity_has_pairs_beyond_reach_and_no_nan(tmp_path):
+    """Hung from its centre, the sheet folds far parts of it near each other in space: their distance on the
+    surface lies beyond the shortest paths' reach, infinitely far, and must not turn the barrier's floors to NaN."""
+    true = generate(disk.Section(radius=2.0, edge_length=0.15))
+    mesh = pictured(tmp_path, true, lambda uv: uv / 3.0, -1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        emb = embed(mesh, EmbedOptions(seed=0, gravity=0.001, pins=["centre"], time_limit_s=300))
+    assert emb.info["residual_rms"] <= 1e-3 and emb.info["stop_reason"] == "converged", emb.info
+    assert len(intersecting_faces(emb.positions, mesh.faces)) == 0

@@ -301,7 +301,8 @@ class BarrierRepulsion:
         nearest = min(self.fold_min, self.exclusion) if self.fold > 0 else self.exclusion
         pairs, apart = pairs_within(x, self.active, self.reach + self.skin, nearest, self.pair_distance)
         near = apart < self.exclusion
-        floor = np.where(near, np.minimum(self.gap, self.fold * apart), self.gap)
+        floor = np.full(len(apart), self.gap)
+        floor[near] = np.minimum(self.gap, self.fold * apart[near])  # a far pair may be infinitely far (beyond a reach)
         if np.any(near):  # a near pair is listed only while it could come within its band before the next rebuild
             d = x[pairs[near, 0]] - x[pairs[near, 1]]
             keep = ~near
